@@ -1,0 +1,44 @@
+# The suite's entry points. `make test` and `make demo` set everything up on a fresh machine:
+# they create .venv from requirements.txt when it is missing, build ros_ws with colcon, and run.
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+STAMP := $(VENV)/.installed
+INSTALL_STAMP := ros_ws/install/.built
+SRC := $(shell find src -type f -not -path '*/__pycache__/*')
+RUN := source scripts/ros_env.sh &&
+
+.PHONY: all venv build test test-core demo bench clean distclean
+
+all: build
+
+venv: $(STAMP)
+$(STAMP): requirements.txt
+	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --disable-pip-version-check -q -r requirements.txt
+	@touch $(STAMP)
+
+build: $(INSTALL_STAMP)
+$(INSTALL_STAMP): $(STAMP) $(SRC)
+	cd ros_ws && ../$(VENV)/bin/colcon build --event-handlers console_cohesion- summary+
+	@touch $(INSTALL_STAMP)
+
+# The whole suite: core tests, nodes over real DDS (shared memory only), bag replay.
+test: build
+	$(RUN) python -m pytest test
+
+# Core tests only (no rclpy).
+test-core: build
+	$(RUN) python -m pytest test/core
+
+demo: build
+	$(RUN) python scripts/demo.py
+
+bench: build
+	$(RUN) python bench/run_all.py
+
+clean:
+	rm -rf ros_ws/build ros_ws/install ros_ws/log
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,27 @@
+# The suite on the official ROS 2 Jazzy image: the same steps as the README's "With a ROS 2 install".
+#   docker build -f docker/Dockerfile -t manipulator-kinematics .
+#   docker run --rm manipulator-kinematics ros2 run jacobian_node jacobian_node --ros-args \
+#       -p urdf_path:=/ws/install/manipulator_kinematics/share/manipulator_kinematics/urdf/ur5e.urdf
+FROM ros:jazzy-ros-base
+
+SHELL ["/bin/bash", "-c"]
+# yourdfpy is not packaged for apt; numpy is. PIP_BREAK_SYSTEM_PACKAGES: the image's Python is
+# externally managed (PEP 668) and this image is single-purpose.
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends python3-pip python3-numpy python3-lxml \
+ && PIP_BREAK_SYSTEM_PACKAGES=1 pip3 install --no-cache-dir yourdfpy==0.0.60 mcap==1.6.0 mcap-ros2-support==0.6.0 \
+ && rm -rf /var/lib/apt/lists/*
+
+WORKDIR /ws
+COPY src/ /ws/src/
+RUN source /opt/ros/jazzy/setup.bash \
+ && rosdep update --rosdistro jazzy \
+ && apt-get update \
+ && rosdep install --from-paths src --ignore-src -y --rosdistro jazzy \
+ && rm -rf /var/lib/apt/lists/* \
+ && colcon build \
+ && rm -rf build log
+
+COPY docker/entrypoint.sh /entrypoint.sh
+ENTRYPOINT ["/entrypoint.sh"]
+CMD ["bash"]

@@ -1,0 +1,31 @@
+# The three nodes on one shipped arm (UR5e). Feed them joint_states (e.g. `ros2 bag play`, or a
+# robot driver on the same DDS domain) and publish twists / wrenches to their inputs.
+#   docker compose -f docker/compose.yaml up --build
+# DDS: host networking and IPC so the nodes reach other ROS processes on this host. Drop
+# network_mode/ipc to keep them inside the compose project.
+x-node: &node
+  build:
+    context: ..
+    dockerfile: docker/Dockerfile
+  image: manipulator-kinematics
+  network_mode: host
+  ipc: host
+  environment:
+    - ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0}
+
+services:
+  jacobian_node:
+    <<: *node
+    command: >
+      ros2 run jacobian_node jacobian_node --ros-args
+      -p urdf_path:=/ws/install/manipulator_kinematics/share/manipulator_kinematics/urdf/ur5e.urdf
+  ik_rate_node:
+    <<: *node
+    command: >
+      ros2 run ik_rate_node ik_rate_node --ros-args
+      -p urdf_path:=/ws/install/manipulator_kinematics/share/manipulator_kinematics/urdf/ur5e.urdf
+  wrench_node:
+    <<: *node
+    command: >
+      ros2 run wrench_node wrench_node --ros-args
+      -p urdf_path:=/ws/install/manipulator_kinematics/share/manipulator_kinematics/urdf/ur5e.urdf

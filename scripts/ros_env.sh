@@ -1,0 +1,20 @@
+# Source me (bash): the environment every process of the suite runs in.
+#  - DDS confined to shared memory (dds/fastdds_shm_only.xml), never the network;
+#  - a ROS_DOMAIN_ID of this run's own unless the caller set one;
+#  - the colcon overlay in ros_ws/install, and the venv prefix on AMENT_PREFIX_PATH (the PyPI ROS
+#    wheels install their ament index there, and ament_index finds nothing without it).
+_suite_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export FASTRTPS_DEFAULT_PROFILES_FILE="${_suite_root}/dds/fastdds_shm_only.xml"
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+if [ -f "${_suite_root}/ros_ws/install/setup.bash" ]; then
+  # shellcheck disable=SC1091
+  source "${_suite_root}/ros_ws/install/setup.bash"
+fi
+case ":${AMENT_PREFIX_PATH:-}:" in
+  *":${_suite_root}/.venv:"*) ;;
+  *) export AMENT_PREFIX_PATH="${AMENT_PREFIX_PATH:+${AMENT_PREFIX_PATH}:}${_suite_root}/.venv" ;;
+esac
+export PATH="${_suite_root}/.venv/bin:${PATH}"
+unset _suite_root

@@ -1,0 +1,30 @@
+"""manipulator_kinematics: ROS-free velocity kinematics and statics of serial manipulators.
+
+Twists are [v; w] and wrenches [f; n] (linear first, as in geometry_msgs). Jacobians are 6 x dof,
+rows vx, vy, vz, wx, wy, wz, columns in chain order of the actuated joints.
+"""
+from .analytic import AngleSetSingularityError, analytic_jacobian
+from .batch import forward_kinematics_batch, jacobian_batch, manipulability_batch
+from .chain import Inertial, Joint, SerialChain
+from .derivative import jacobian_derivative, jacobian_derivative_times_rate
+from .dh import DHRow, chain_from_dh
+from .errors import AmbiguousTipError, FrameError, KinematicsError, ModelError
+from .joint_state import JointStateMerger, JointStateProblem
+from .kinematics import (ChainPoses, forward_kinematics, jacobian, jacobian_base,
+                         jacobian_from_poses, jacobian_tip, tip_twist)
+from .numerical import jacobian_finite_difference
+from .propagation import jacobian_velocity_propagation, joint_torques_static_propagation
+from .singularity import SingularityReport, manipulability, singularity_report
+from .statics import joint_torques_from_wrench
+from .urdf_model import chain_from_urdf
+
+__all__ = [
+    'AmbiguousTipError', 'AngleSetSingularityError', 'ChainPoses', 'DHRow', 'FrameError',
+    'Inertial', 'Joint', 'JointStateMerger', 'JointStateProblem', 'KinematicsError', 'ModelError',
+    'SerialChain', 'SingularityReport', 'analytic_jacobian', 'chain_from_dh', 'chain_from_urdf',
+    'forward_kinematics', 'forward_kinematics_batch', 'jacobian', 'jacobian_base', 'jacobian_batch',
+    'jacobian_derivative', 'jacobian_derivative_times_rate', 'jacobian_finite_difference',
+    'jacobian_from_poses', 'jacobian_tip', 'jacobian_velocity_propagation',
+    'joint_torques_from_wrench', 'joint_torques_static_propagation', 'manipulability',
+    'manipulability_batch', 'singularity_report', 'tip_twist',
+]

@@ -1,0 +1,171 @@
+"""The serial-chain model: moving joints from ``base_link`` to ``tip_link`` and what hangs on them.
+
+Frame k (k = 0..n-1) is the frame of the k-th moving joint after its motion, which in URDF is also
+its child link's frame. Fixed joints are folded into the next joint's ``origin`` (or into
+``tip_offset``); links attached by fixed joints are kept as named frames (``link_frames``).
+"""
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from .errors import FrameError, ModelError
+
+REVOLUTE = 'revolute'
+PRISMATIC = 'prismatic'
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """Mass properties of the body carried by a frame: mass (kg), centre of mass (m) and
+    inertia about the centre of mass (kg m^2), both in that frame's axes."""
+    mass: float = 0.0
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    @staticmethod
+    def combine(parts):
+        """Lump several (mass, com, inertia) bodies given in one frame (parallel-axis theorem)."""
+        parts = [p for p in parts if p.mass > 0.0]
+        if not parts:
+            return Inertial()
+        m = sum(p.mass for p in parts)
+        c = sum(p.mass * p.com for p in parts) / m
+        inertia = np.zeros((3, 3))
+        for p in parts:
+            d = p.com - c
+            inertia += p.inertia + p.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+        return Inertial(m, c, inertia)
+
+    def transformed(self, T):
+        """The same body described in the parent frame of T (T maps this frame's coordinates)."""
+        R = T[:3, :3]
+        return Inertial(self.mass, R @ self.com + T[:3, 3], R @ self.inertia @ R.T)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One moving joint of the chain.
+
+    ``origin`` is the pose of the joint frame (at zero motion) in the previous chain frame (the
+    base for the first joint); ``axis`` is a unit vector in the joint frame.
+    """
+    name: str
+    kind: str
+    origin: np.ndarray
+    axis: np.ndarray
+    child_link: str
+    lower: float = -math.inf
+    upper: float = math.inf
+    velocity_limit: float = math.inf
+    effort_limit: float = math.inf
+    continuous: bool = False
+    mimic: tuple = None  # (leader joint name, multiplier, offset)
+
+
+class SerialChain:
+    """An immutable serial chain with its actuated variables.
+
+    ``variable_names`` are the independent joints (mimic joints excluded) in chain order; every
+    q vector passed to the kinematics is in that order. Joint positions of all moving joints are
+    ``q_joints = mimic_matrix @ q + mimic_offset``.
+    """
+
+    def __init__(self, base_link, tip_link, joints, tip_offset, link_frames, inertials=None,
+                 base_inertial=None):
+        self.base_link = base_link
+        self.tip_link = tip_link
+        self.joints = tuple(joints)
+        self.tip_offset = np.array(tip_offset, dtype=float)
+        self.link_frames = dict(link_frames)   # link name -> (chain frame index or -1, 4x4 offset)
+        self.inertials = tuple(inertials) if inertials is not None else tuple(
+            Inertial() for _ in self.joints)
+        self.base_inertial = base_inertial or Inertial()
+        self._check()
+        self._build_variables()
+
+    # ----------------------------------------------------------------------------- validation
+    def _check(self):
+        if not self.joints:
+            raise ModelError(f"the chain from '{self.base_link}' to '{self.tip_link}' has no moving joint")
+        for j in self.joints:
+            if j.kind not in (REVOLUTE, PRISMATIC):
+                raise ModelError(f"joint '{j.name}': type '{j.kind}' cannot be part of a serial chain "
+                                 "(only revolute, continuous, prismatic and fixed are supported)")
+            norm = float(np.linalg.norm(j.axis))
+            if not math.isfinite(norm) or norm < 1e-12:
+                raise ModelError(f"joint '{j.name}': axis {list(map(float, j.axis))} is zero or not finite")
+            if not np.all(np.isfinite(j.origin)):
+                raise ModelError(f"joint '{j.name}': origin is not finite")
+            if j.lower > j.upper:
+                raise ModelError(f"joint '{j.name}': lower limit {j.lower} is above upper limit {j.upper}")
+
+    def _build_variables(self):
+        names = [j.name for j in self.joints]
+        index = {n: i for i, n in enumerate(names)}
+
+        def root(name, seen=()):
+            j = self.joints[index[name]]
+            if j.mimic is None:
+                return name, 1.0, 0.0
+            leader, mult, off = j.mimic
+            if leader not in index:
+                raise ModelError(f"joint '{name}' mimics '{leader}', which is not in the chain "
+                                 f"'{self.base_link}' -> '{self.tip_link}'")
+            if leader in seen:
+                raise ModelError(f"joint '{name}': mimic joints form a loop through '{leader}'")
+            r, m2, o2 = root(leader, seen + (name,))
+            return r, mult * m2, mult * o2 + off
+
+        roots = [root(n) for n in names]
+        self.variable_names = tuple(n for n in names if self.joints[index[n]].mimic is None)
+        var_index = {n: i for i, n in enumerate(self.variable_names)}
+        self.mimic_matrix = np.zeros((len(names), len(self.variable_names)))
+        self.mimic_offset = np.zeros(len(names))
+        for i, (r, mult, off) in enumerate(roots):
+            self.mimic_matrix[i, var_index[r]] = mult
+            self.mimic_offset[i] = off
+        self.has_mimic = len(self.variable_names) != len(names)
+        self.joint_names = tuple(names)
+        self.dof = len(self.variable_names)
+        variables = [self.joints[index[n]] for n in self.variable_names]
+        self.lower_limits = np.array([j.lower for j in variables])
+        self.upper_limits = np.array([j.upper for j in variables])
+        self.velocity_limits = np.array([j.velocity_limit for j in variables])
+        self.effort_limits = np.array([j.effort_limit for j in variables])
+        self.is_prismatic = np.array([j.kind == PRISMATIC for j in self.joints])
+        # Constant per-joint data for the hot path: R0 @ axis, R0 @ K and R0 @ K^2.
+        self._R0 = np.array([j.origin[:3, :3] for j in self.joints])
+        self._p0 = np.array([j.origin[:3, 3] for j in self.joints])
+        self._axis = np.array([j.axis / np.linalg.norm(j.axis) for j in self.joints])
+
+    # ----------------------------------------------------------------------------- helpers
+    def joint_positions(self, q):
+        """Positions of every moving joint (mimic joints included) from the variables q."""
+        q = np.asarray(q, dtype=float)
+        if q.shape[-1] != self.dof:
+            raise ValueError(f"q has {q.shape[-1]} entries, the chain has {self.dof} variables "
+                             f"{list(self.variable_names)}")
+        if not self.has_mimic:
+            return q
+        return q @ self.mimic_matrix.T + self.mimic_offset
+
+    def frame_names(self):
+        """Every frame the chain knows: base, chain links (fixed-attached ones included), tip."""
+        return tuple(self.link_frames)
+
+    def resolve_frame(self, frame):
+        """(chain frame index or -1 for the base, 4x4 offset) of a frame name.
+
+        'base' and 'tip' are aliases of ``base_link`` and ``tip_link``.
+        """
+        name = {'base': self.base_link, 'tip': self.tip_link}.get(frame, frame)
+        try:
+            return self.link_frames[name]
+        except KeyError:
+            raise FrameError(f"frame '{frame}' is not in the chain '{self.base_link}' -> "
+                             f"'{self.tip_link}'; known frames: {sorted(self.link_frames)}") from None
+
+    def __repr__(self):
+        return (f"SerialChain('{self.base_link}' -> '{self.tip_link}', {self.dof} variables "
+                f"{list(self.variable_names)})")

@@ -1,0 +1,23 @@
+"""Errors raised by the kinematics core. Every message names the joint, link or input at fault."""
+
+
+class KinematicsError(Exception):
+    """Base class of every error the core raises."""
+
+
+class ModelError(KinematicsError):
+    """The robot description cannot give a serial chain (missing link, broken chain, bad joint)."""
+
+
+class AmbiguousTipError(ModelError):
+    """No ``tip_link`` was given and the tree has more than one leaf below ``base_link``."""
+
+    def __init__(self, base_link, candidates):
+        self.candidates = tuple(sorted(candidates))
+        super().__init__(
+            f"tip_link is ambiguous below base_link '{base_link}': the tree has several leaves "
+            f"{list(self.candidates)}; set tip_link to one of them")
+
+
+class FrameError(KinematicsError):
+    """A frame name is not the base, the tip nor a link of the chain."""

@@ -1,0 +1,129 @@
+"""Forward kinematics and the geometric Jacobian by the column formula.
+
+The Jacobian maps variable rates q_dot to the twist [v; w] of a point fixed to the tip:
+column i is [z_i x (p - o_i); z_i] for a revolute joint and [z_i; 0] for a prismatic one
+(Craig sec. 5.7 / source notes "ith column of Jacobian"), z_i the joint axis and o_i its origin,
+all in base axes (Craig's ^0J). Mimic joints fold into their leader's column with the multiplier.
+
+Reference frames follow Pinocchio's naming: ``base`` (LOCAL_WORLD_ALIGNED: base axes, tip point),
+``tip`` (LOCAL: tip axes, tip point), or any chain link name (that link's axes, tip point).
+"""
+import math
+
+import numpy as np
+
+from .spatial import skew
+
+
+class ChainPoses:
+    """Poses of every chain frame in the base, from one forward-kinematics pass.
+
+    ``rotations[k]``, ``origins[k]``: frame k (after joint k's motion); ``axes[k]``: joint k's
+    axis in base axes; ``tip``: 4x4 pose of tip_link in base_link.
+    """
+    __slots__ = ('chain', 'rotations', 'origins', 'axes', 'tip')
+
+    def __init__(self, chain, rotations, origins, axes, tip):
+        self.chain = chain
+        self.rotations = rotations
+        self.origins = origins
+        self.axes = axes
+        self.tip = tip
+
+    def frame(self, name):
+        """4x4 pose of a named frame ('base', 'tip' or a chain link) in base_link."""
+        k, offset = self.chain.resolve_frame(name)
+        if k < 0:
+            return offset.copy()
+        T = np.eye(4)
+        T[:3, :3] = self.rotations[k]
+        T[:3, 3] = self.origins[k]
+        return T @ offset
+
+    def point(self, tcp_offset=None):
+        """Base coordinates of the tip origin shifted by ``tcp_offset`` (metres, tip axes)."""
+        if tcp_offset is None:
+            return self.tip[:3, 3].copy()
+        return self.tip[:3, 3] + self.tip[:3, :3] @ np.asarray(tcp_offset, dtype=float)
+
+
+def _revolute_cache(chain):
+    cache = getattr(chain, '_fk_cache', None)
+    if cache is None:
+        R0K = np.empty_like(chain._R0)
+        R0K2 = np.empty_like(chain._R0)
+        for k, a in enumerate(chain._axis):
+            K = skew(a)
+            R0K[k] = chain._R0[k] @ K
+            R0K2[k] = chain._R0[k] @ (K @ K)
+        R0a = np.einsum('kij,kj->ki', chain._R0, chain._axis)
+        cache = (chain._R0, R0K, R0K2, chain._p0, R0a, chain.is_prismatic.tolist(), chain._axis)
+        chain._fk_cache = cache
+    return cache
+
+
+def forward_kinematics(chain, q):
+    """Poses of all chain frames for the variables q (Craig eq. 3.64, ^0_N T = ^0_1T ... ^{N-1}_N T)."""
+    qj = chain.joint_positions(q)
+    R0, R0K, R0K2, p0, R0a, prismatic, axis = _revolute_cache(chain)
+    n = len(prismatic)
+    rotations = np.empty((n, 3, 3))
+    origins = np.empty((n, 3))
+    axes = np.empty((n, 3))
+    R = np.eye(3)
+    p = np.zeros(3)
+    for k in range(n):
+        p = p + R @ p0[k]
+        axes[k] = R @ R0a[k]
+        if prismatic[k]:
+            R = R @ R0[k]
+            p = p + axes[k] * qj[k]
+        else:
+            s, c = math.sin(qj[k]), math.cos(qj[k])
+            R = R @ (R0[k] + s * R0K[k] + (1.0 - c) * R0K2[k])
+        rotations[k] = R
+        origins[k] = p
+    tip = np.eye(4)
+    tip[:3, :3] = R @ chain.tip_offset[:3, :3]
+    tip[:3, 3] = p + R @ chain.tip_offset[:3, 3]
+    return ChainPoses(chain, rotations, origins, axes, tip)
+
+
+def jacobian_from_poses(poses, frame='base', tcp_offset=None):
+    """6 x dof geometric Jacobian at the tip point (plus tcp_offset), in the axes of ``frame``."""
+    chain = poses.chain
+    point = poses.point(tcp_offset)
+    J = np.empty((6, len(chain.joints)))
+    z = poses.axes
+    J[3:] = z.T
+    J[:3] = np.cross(z, point - poses.origins).T
+    prismatic = chain.is_prismatic
+    if prismatic.any():
+        J[:3, prismatic] = z[prismatic].T
+        J[3:, prismatic] = 0.0
+    if chain.has_mimic:
+        J = J @ chain.mimic_matrix
+    if frame != 'base' and frame != chain.base_link:
+        R = poses.frame(frame)[:3, :3]
+        J = np.vstack((R.T @ J[:3], R.T @ J[3:]))
+    return J
+
+
+def jacobian(chain, q, frame='base', tcp_offset=None):
+    """Geometric Jacobian (column formula). ``frame='base'`` gives Craig's ^0J, ``'tip'`` gives ^NJ."""
+    return jacobian_from_poses(forward_kinematics(chain, q), frame, tcp_offset)
+
+
+def jacobian_base(chain, q, tcp_offset=None):
+    """^0J: twist of the tip point (plus tcp_offset) in base_link axes (Craig eq. 5.64)."""
+    return jacobian(chain, q, 'base', tcp_offset)
+
+
+def jacobian_tip(chain, q, tcp_offset=None):
+    """^NJ: the same twist in tip_link axes, ^NJ = diag(R^T, R^T) ^0J (Craig eq. 5.65)."""
+    return jacobian(chain, q, 'tip', tcp_offset)
+
+
+def tip_twist(chain, q, q_dot, frame='base', tcp_offset=None):
+    """Twist [v; w] of the tip point (plus tcp_offset) as J(q) q_dot, in ``frame`` axes."""
+    return jacobian(chain, q, frame, tcp_offset) @ np.asarray(q_dot, dtype=float)

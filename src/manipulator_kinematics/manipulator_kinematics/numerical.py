@@ -1,0 +1,26 @@
+"""The Jacobian by central finite differences of forward kinematics (a numerical check)."""
+import numpy as np
+
+from .kinematics import forward_kinematics
+from .spatial import rotation_log
+
+
+def jacobian_finite_difference(chain, q, frame='base', tcp_offset=None, step=1e-6):
+    """6 x dof Jacobian from (x(q + h e_j) - x(q - h e_j)) / 2h.
+
+    Linear rows: the change of the tip point; angular rows: the rotation vector of
+    R(q + h e_j) R(q - h e_j)^T (the infinitesimal rotation of Craig eq. 5.31-5.37) over 2h.
+    """
+    q = np.asarray(q, dtype=float)
+    J = np.empty((6, chain.dof))
+    for j in range(chain.dof):
+        dq = np.zeros(chain.dof)
+        dq[j] = step
+        plus = forward_kinematics(chain, q + dq)
+        minus = forward_kinematics(chain, q - dq)
+        J[:3, j] = (plus.point(tcp_offset) - minus.point(tcp_offset)) / (2 * step)
+        J[3:, j] = rotation_log(plus.tip[:3, :3] @ minus.tip[:3, :3].T) / (2 * step)
+    if frame not in ('base', chain.base_link):
+        R = forward_kinematics(chain, q).frame(frame)[:3, :3]
+        J = np.vstack((R.T @ J[:3], R.T @ J[3:]))
+    return J

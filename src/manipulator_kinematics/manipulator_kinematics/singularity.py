@@ -1,0 +1,45 @@
+"""Singularity measures of a Jacobian (Yoshikawa manipulability, singular values, rank)."""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SingularityReport:
+    """What one SVD of J tells. ``task_directions[:, i]`` and ``joint_directions[:, i]`` are the
+    left and right singular vectors of ``singular_values[i]`` (descending); the columns of
+    ``joint_directions`` past the rank span the null space."""
+    singular_values: np.ndarray
+    manipulability: float
+    condition_number: float
+    rank: int
+    task_directions: np.ndarray
+    joint_directions: np.ndarray
+
+    @property
+    def sigma_min(self):
+        return float(self.singular_values[-1]) if self.singular_values.size else 0.0
+
+
+def rank_tolerance(J, singular_values):
+    """numpy's default rank tolerance: sigma_max * max(m, n) * eps."""
+    smax = singular_values[0] if singular_values.size else 0.0
+    return smax * max(J.shape) * np.finfo(float).eps
+
+
+def manipulability(J):
+    """Yoshikawa's measure w = sqrt(det(J J^T)) = product of the singular values."""
+    return float(np.prod(np.linalg.svd(J, compute_uv=False)))
+
+
+def singularity_report(J, rank_tol=None):
+    """Singular values, w, condition number sigma_max / sigma_min (inf when singular), rank and
+    the singular directions in task and joint space."""
+    U, s, Vt = np.linalg.svd(J)
+    tol = rank_tolerance(J, s) if rank_tol is None else rank_tol
+    rank = int(np.sum(s > tol))
+    smin = s[-1] if s.size else 0.0
+    cond = float(s[0] / smin) if smin > tol and smin > 0 else math.inf
+    # w uses min(m, n) singular values: for a 6 x n arm with n < 6 that is the product of n of them.
+    return SingularityReport(s, float(np.prod(s)), cond, rank, U, Vt.T)

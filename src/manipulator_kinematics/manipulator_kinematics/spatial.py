@@ -1,0 +1,153 @@
+"""Spatial algebra: rotations, homogeneous transforms, twist and wrench transforms.
+
+Conventions used throughout the package:
+
+* A twist is ``[v; w]`` (linear first, as in geometry_msgs/Twist); a wrench is ``[f; n]``
+  (force first, as in geometry_msgs/Wrench).
+* ``T_a_b`` is the pose of frame b in frame a (Craig's ``^a_b T``); it maps b coordinates to a.
+"""
+import math
+
+import numpy as np
+
+
+def skew(v):
+    """The cross-product matrix S(v) with S(v) @ u == v x u (Craig eq. 5.25-5.28)."""
+    return np.array([[0.0, -v[2], v[1]],
+                     [v[2], 0.0, -v[0]],
+                     [-v[1], v[0], 0.0]])
+
+
+def vee(S):
+    """Inverse of :func:`skew` on the skew-symmetric part of S."""
+    return 0.5 * np.array([S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]])
+
+
+def axis_angle_rotation(axis, angle):
+    """Rotation by ``angle`` about the unit vector ``axis`` (Rodrigues; Craig eq. 2.80)."""
+    k = np.asarray(axis, dtype=float)
+    K = skew(k)
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+
+
+def rotation_log(R):
+    """Rotation vector (axis * angle, angle in [0, pi]) of the rotation matrix R."""
+    cos_angle = max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0)))
+    angle = math.acos(cos_angle)
+    if angle < 1e-9:
+        return vee(R)  # sin(angle) ~ angle
+    if math.pi - angle < 1e-6:
+        # Near pi: axis from the diagonal of R = 2kk^T - I.
+        k = np.sqrt(np.maximum(0.0, (np.diag(R) + 1.0) / 2.0))
+        i = int(np.argmax(k))
+        k[(i + 1) % 3] = math.copysign(k[(i + 1) % 3], R[i, (i + 1) % 3] + R[(i + 1) % 3, i])
+        k[(i + 2) % 3] = math.copysign(k[(i + 2) % 3], R[i, (i + 2) % 3] + R[(i + 2) % 3, i])
+        return k / np.linalg.norm(k) * angle
+    return vee(R) * (angle / math.sin(angle))
+
+
+def rpy_rotation(roll, pitch, yaw):
+    """URDF/REP-103 fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll) (Craig eq. 2.64)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr]])
+
+
+def transform(R=None, p=None):
+    """Homogeneous transform from a rotation and a translation."""
+    T = np.eye(4)
+    if R is not None:
+        T[:3, :3] = R
+    if p is not None:
+        T[:3, 3] = p
+    return T
+
+
+def inverse_transform(T):
+    """T^-1 = [R^T, -R^T p; 0, 1] (Craig eq. 2.45)."""
+    R, p = T[:3, :3], T[:3, 3]
+    return transform(R.T, -R.T @ p)
+
+
+def twist_transform(T_a_b):
+    """6x6 matrix mapping a twist [v; w] given in frame b (at b's origin) to frame a (at a's origin).
+
+    v_a = R v_b + p x (R w_b), w_a = R w_b: the adjoint Ad(T_a_b) in linear-first order
+    (Craig eq. 5.101, velocity transformation).
+    """
+    R, p = T_a_b[:3, :3], T_a_b[:3, 3]
+    X = np.zeros((6, 6))
+    X[:3, :3] = R
+    X[:3, 3:] = skew(p) @ R
+    X[3:, 3:] = R
+    return X
+
+
+def wrench_transform(T_a_b):
+    """6x6 matrix mapping a wrench [f; n] acting at b's origin, in b axes, to a's origin and axes.
+
+    f_a = R f_b, n_a = R n_b + p x (R f_b) (Craig eq. 5.105, force-moment transformation). It is
+    the inverse transpose of :func:`twist_transform`, so power F.V is frame-invariant.
+    """
+    R, p = T_a_b[:3, :3], T_a_b[:3, 3]
+    X = np.zeros((6, 6))
+    X[:3, :3] = R
+    X[3:, :3] = skew(p) @ R
+    X[3:, 3:] = R
+    return X
+
+
+def rotate_twist_axes(R_a_b, twist_b):
+    """Re-express a twist (or wrench, or Jacobian) given in b axes in a axes, same reference point."""
+    out = np.empty_like(np.asarray(twist_b, dtype=float))
+    out[:3] = R_a_b @ twist_b[:3]
+    out[3:] = R_a_b @ twist_b[3:]
+    return out
+
+
+def shift_twist_point(twist, r):
+    """Move the reference point of a twist by r (same axes): v' = v + w x r (Craig eq. 5.12)."""
+    out = np.array(twist, dtype=float)
+    out[:3] = out[:3] + np.cross(out[3:], r)
+    return out
+
+
+def shift_wrench_point(wrench, r):
+    """Move the point of application of a wrench from q to q + r (same axes): n' = n - r x f."""
+    out = np.array(wrench, dtype=float)
+    out[3:] = out[3:] - np.cross(r, out[:3])
+    return out
+
+
+def quaternion_from_rotation(R):
+    """Unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd's method)."""
+    m = R
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return q if q[3] >= 0 else -q
+
+
+def rotation_from_quaternion(x, y, z, w):
+    """Rotation matrix of a (not necessarily unit) quaternion (x, y, z, w)."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])

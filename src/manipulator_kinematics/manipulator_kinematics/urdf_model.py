@@ -1,0 +1,169 @@
+"""Build a :class:`SerialChain` from a URDF (XML string or file) through yourdfpy."""
+import io
+import logging
+import math
+import os
+import xml.etree.ElementTree as ElementTree
+
+import numpy as np
+import yourdfpy
+
+from .chain import PRISMATIC, REVOLUTE, Inertial, Joint, SerialChain
+from .errors import AmbiguousTipError, ModelError
+
+_MOVING = {'revolute': REVOLUTE, 'continuous': REVOLUTE, 'prismatic': PRISMATIC}
+
+
+def _parse(urdf):
+    """yourdfpy robot from XML text or a path; malformed XML raises ModelError (no recovery)."""
+    if isinstance(urdf, str) and not urdf.strip():
+        raise ModelError('the robot description is empty')
+    if isinstance(urdf, os.PathLike) or (isinstance(urdf, str) and '<' not in urdf):
+        path = os.fspath(urdf)
+        try:
+            with open(path, 'rb') as f:
+                data = f.read()
+        except OSError as e:
+            raise ModelError(f"cannot read URDF file '{path}': {e.strerror}") from None
+    else:
+        data = urdf.encode() if isinstance(urdf, str) else bytes(urdf)
+    if not data.strip():
+        raise ModelError('the robot description is empty')
+    try:
+        root = ElementTree.fromstring(data)
+    except ElementTree.ParseError as e:
+        raise ModelError(f'the robot description is not well-formed XML: {e}') from None
+    if root.tag != 'robot':
+        raise ModelError(f"the robot description's root element is <{root.tag}>, not <robot>")
+    # yourdfpy logs (and recovers from) problems on its own logger; we raise instead.
+    logger = logging.getLogger('yourdfpy')
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
+    try:
+        model = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
+                                   build_collision_scene_graph=False, load_collision_meshes=False)
+    except Exception as e:  # yourdfpy raises assorted types on bad content
+        raise ModelError(f'the robot description cannot be parsed: {e}') from None
+    finally:
+        logger.setLevel(level)
+    return model.robot
+
+
+def _origin(element):
+    T = getattr(element, 'origin', None)
+    return np.eye(4) if T is None else np.array(T, dtype=float)
+
+
+def _inertial(link):
+    inertial = link.inertial
+    if inertial is None or inertial.mass is None:
+        return Inertial()
+    T = _origin(inertial)
+    I = np.zeros((3, 3)) if inertial.inertia is None else np.array(inertial.inertia, dtype=float)
+    if inertial.mass < 0 or not np.all(np.isfinite(I)):
+        raise ModelError(f"link '{link.name}': inertial has a negative mass or non-finite inertia")
+    return Inertial(float(inertial.mass), np.zeros(3), I).transformed(T)
+
+
+def chain_from_urdf(urdf, base_link=None, tip_link=None):
+    """The serial chain of a URDF between ``base_link`` and ``tip_link``.
+
+    Defaults: ``base_link`` is the URDF root; ``tip_link`` is the unique leaf below the base
+    (AmbiguousTipError lists the leaves when there are several). Errors name the joint or link.
+    """
+    robot = _parse(urdf)
+    links = {link.name: link for link in robot.links}
+    parent_joint = {}
+    children = {name: [] for name in links}
+    for j in robot.joints:
+        for end in (j.parent, j.child):
+            if end not in links:
+                raise ModelError(f"joint '{j.name}' refers to link '{end}', which the URDF does not define")
+        if j.child in parent_joint:
+            raise ModelError(f"link '{j.child}' is the child of two joints: "
+                             f"'{parent_joint[j.child].name}' and '{j.name}'")
+        parent_joint[j.child] = j
+        children[j.parent].append(j.child)
+    roots = [name for name in links if name not in parent_joint]
+    if len(roots) != 1:
+        raise ModelError(f'the URDF must have exactly one root link; it has {sorted(roots)}')
+
+    base = base_link or roots[0]
+    if base not in links:
+        raise ModelError(f"base_link '{base}' is not a link of the URDF; links: {sorted(links)}")
+    if tip_link:
+        tip = tip_link
+        if tip not in links:
+            raise ModelError(f"tip_link '{tip}' is not a link of the URDF; links: {sorted(links)}")
+    else:
+        leaves, stack = [], [base]
+        while stack:
+            name = stack.pop()
+            if children[name]:
+                stack.extend(children[name])
+            elif name != base:
+                leaves.append(name)
+        if len(leaves) != 1:
+            if not leaves:
+                raise ModelError(f"base_link '{base}' has no link below it")
+            raise AmbiguousTipError(base, leaves)
+        tip = leaves[0]
+
+    # Walk up from the tip to the base.
+    path, name = [], tip
+    while name != base:
+        if name not in parent_joint:
+            raise ModelError(f"tip_link '{tip}' is not below base_link '{base}': the chain is broken "
+                             f"at link '{name}'")
+        j = parent_joint[name]
+        path.append(j)
+        name = j.parent
+    path.reverse()
+
+    joints, inertial_parts = [], []
+    link_frames = {base: (-1, np.eye(4))}
+    base_parts = [_inertial(links[base])]
+    offset = np.eye(4)   # pose of the current link in the last moving frame (or base)
+    for j in path:
+        if j.type == 'fixed':
+            offset = offset @ _origin(j)
+            k = len(joints) - 1
+            link_frames[j.child] = (k, offset.copy())
+            (inertial_parts[k] if k >= 0 else base_parts).append(_inertial(links[j.child]).transformed(offset))
+            continue
+        if j.type not in _MOVING:
+            raise ModelError(f"joint '{j.name}' is of type '{j.type}', which a serial chain cannot hold "
+                             "(floating and planar joints are not supported)")
+        axis = np.array([1.0, 0.0, 0.0] if j.axis is None else j.axis, dtype=float)
+        norm = float(np.linalg.norm(axis))
+        if not math.isfinite(norm) or norm < 1e-12:
+            raise ModelError(f"joint '{j.name}' has a zero or non-finite axis {axis.tolist()}")
+        limit = j.limit
+        lower, upper = -math.inf, math.inf
+        velocity = effort = math.inf
+        if limit is not None:
+            if j.type != 'continuous':
+                lower = -math.inf if limit.lower is None else float(limit.lower)
+                upper = math.inf if limit.upper is None else float(limit.upper)
+            if limit.velocity is not None and limit.velocity > 0:
+                velocity = float(limit.velocity)
+            if limit.effort is not None and limit.effort > 0:
+                effort = float(limit.effort)
+        elif j.type in ('revolute', 'prismatic'):
+            raise ModelError(f"joint '{j.name}' of type '{j.type}' has no <limit> element")
+        mimic = None
+        if j.mimic is not None:
+            mimic = (j.mimic.joint, float(j.mimic.multiplier if j.mimic.multiplier is not None else 1.0),
+                     float(j.mimic.offset if j.mimic.offset is not None else 0.0))
+        joints.append(Joint(name=j.name, kind=_MOVING[j.type], origin=offset @ _origin(j),
+                            axis=axis / norm, child_link=j.child, lower=lower, upper=upper,
+                            velocity_limit=velocity, effort_limit=effort,
+                            continuous=j.type == 'continuous', mimic=mimic))
+        offset = np.eye(4)
+        link_frames[j.child] = (len(joints) - 1, offset.copy())
+        inertial_parts.append([_inertial(links[j.child])])
+    if not joints:
+        raise ModelError(f"the chain from '{base}' to '{tip}' has no moving joint")
+    return SerialChain(base, tip, joints, tip_offset=offset, link_frames=link_frames,
+                       inertials=[Inertial.combine(p) for p in inertial_parts],
+                       base_inertial=Inertial.combine(base_parts))

@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>manipulator_kinematics</name>
+  <version>0.1.0</version>
+  <description>ROS-free velocity kinematics and statics of serial manipulators: chain model from URDF or DH,
+    forward kinematics, geometric and analytic Jacobians in any frame, Jdot, singularity measures,
+    resolved-rate solvers and static forces. Depends on numpy and yourdfpy only.</description>
+  <maintainer email="maintainers@example.com">manipulator_kinematics maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <!-- yourdfpy has no rosdep key; install it with pip (see README). -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,121 @@
+"""Declared parameters with descriptions, types, ranges and validation that names the parameter."""
+import math
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.parameter import Parameter
+
+
+class ParameterError(ValueError):
+    """A parameter value that the node refuses; the message names the parameter."""
+
+
+class ParameterSet:
+    """Declares a node's parameters and validates every change atomically.
+
+    Each parameter has a checker ``f(value) -> None or str`` (the reason it is refused). A set
+    of changes is accepted only if every value passes; otherwise all are refused and the old
+    values stay. ``read_only`` parameters cannot change after start-up.
+    """
+
+    def __init__(self, node):
+        self._node = node
+        self._checks = {}
+        self._live = set()
+        self.values = {}
+        node.add_on_set_parameters_callback(self._on_set)
+        self._listeners = []
+
+    def declare(self, name, default, description, *, low=None, high=None, choices=None,
+                check=None, read_only=False, additional_constraints=''):
+        constraints = additional_constraints
+        descriptor = ParameterDescriptor(description=description, read_only=read_only)
+        if choices:
+            constraints = (constraints + ' ' if constraints else '') + 'one of: ' + ', '.join(choices)
+        if low is not None or high is not None:
+            if isinstance(default, bool):
+                pass
+            elif isinstance(default, int):
+                descriptor.integer_range = [IntegerRange(
+                    from_value=int(low if low is not None else -2 ** 31),
+                    to_value=int(high if high is not None else 2 ** 31 - 1), step=0)]
+            elif isinstance(default, float):
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=float(low if low is not None else -math.inf),
+                    to_value=float(high if high is not None else math.inf), step=0.0)]
+        descriptor.additional_constraints = constraints
+
+        def checker(value, name=name):
+            if choices and value not in choices:
+                return f"parameter '{name}' is '{value}'; must be one of {list(choices)}"
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                if isinstance(value, float) and not math.isfinite(value):
+                    return f"parameter '{name}' is {value}; must be finite"
+                if low is not None and value < low:
+                    return f"parameter '{name}' is {value}; must be >= {low}"
+                if high is not None and value > high:
+                    return f"parameter '{name}' is {value}; must be <= {high}"
+            if check is not None:
+                reason = check(value)
+                if reason:
+                    return f"parameter '{name}': {reason}"
+            return None
+
+        self._checks[name] = checker
+        try:
+            value = self._node.declare_parameter(name, default, descriptor).value
+        except ParameterException as e:
+            raise ParameterError(f"parameter '{name}': {e}") from None
+        if value is None:
+            value = default
+        reason = checker(value)
+        if reason:
+            raise ParameterError(reason)
+        self.values[name] = value
+        if not read_only:
+            self._live.add(name)
+        return value
+
+    def on_change(self, listener):
+        """listener(dict of accepted changes) runs after a set of changes is accepted."""
+        self._listeners.append(listener)
+
+    def _on_set(self, params):
+        changes = {}
+        for p in params:
+            if p.name not in self._checks:
+                continue
+            value = p.value
+            if p.type_ == Parameter.Type.NOT_SET:
+                return SetParametersResult(successful=False,
+                                           reason=f"parameter '{p.name}' cannot be undeclared")
+            if p.name in self.values and p.name not in self._live:
+                return SetParametersResult(successful=False,
+                                           reason=f"parameter '{p.name}' is read-only after start-up")
+            if isinstance(self.values.get(p.name), float) and isinstance(value, int) \
+                    and not isinstance(value, bool):
+                value = float(value)
+            reason = self._checks[p.name](value)
+            if reason:
+                self._node.get_logger().warning(f'refused: {reason}')
+                return SetParametersResult(successful=False, reason=reason)
+            changes[p.name] = value
+        if changes and all(n in self.values for n in changes):
+            self.values.update(changes)
+            for listener in self._listeners:
+                listener(changes)
+        return SetParametersResult(successful=True)
+
+    def __getitem__(self, name):
+        return self.values[name]
+
+
+def vector_check(length):
+    """Checker for a list of ``length`` finite numbers."""
+    def check(value):
+        if len(value) != length:
+            return f'must have {length} entries, has {len(value)}'
+        if not all(math.isfinite(v) for v in value):
+            return 'entries must be finite'
+        return None
+    return check

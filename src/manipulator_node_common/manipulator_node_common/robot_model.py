@@ -1,0 +1,74 @@
+"""The robot model of a node: from the ``robot_description`` parameter, a ``urdf_path`` file, or the
+``robot_description`` topic (std_msgs/String, transient_local, reliable) as robot_state_publisher
+publishes it. The parameters are the same for all three nodes."""
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from manipulator_kinematics import KinematicsError, chain_from_urdf
+
+from .parameters import vector_check
+
+
+class ModelUnavailable(Exception):
+    """The model given by parameter or file cannot be built: the node must exit (one-line reason)."""
+
+
+def declare_model_parameters(params):
+    params.declare('robot_description', '', 'URDF XML of the robot. If empty, urdf_path is read; '
+                   'if that is empty too, the robot_description topic is used.', read_only=True)
+    params.declare('urdf_path', '', 'Path of a URDF file, used when robot_description is empty.',
+                   read_only=True)
+    params.declare('base_link', '', 'Root link of the chain; empty: the URDF root link.',
+                   read_only=True)
+    params.declare('tip_link', '', 'Last link of the chain; empty: the unique leaf below base_link.',
+                   read_only=True)
+    params.declare('tcp_offset', [0.0, 0.0, 0.0], 'Control point: xyz offset (m) of the TCP from '
+                   'the tip_link origin, in tip_link axes.', check=vector_check(3), read_only=True)
+
+
+class RobotModelSource:
+    """Builds the chain and hands it to ``on_model(chain)``; replaces it when a new description
+    arrives on the topic. A bad description on the topic keeps the old model and reports."""
+
+    def __init__(self, node, params, reporter, on_model):
+        self._node = node
+        self._params = params
+        self._reporter = reporter
+        self._on_model = on_model
+        self.chain = None
+        self.source = None
+        description = params['robot_description']
+        path = params['urdf_path']
+        if description or path:
+            self.source = 'parameter robot_description' if description else f"file '{path}'"
+            try:
+                chain = self._build(description or path)
+            except KinematicsError as e:
+                raise ModelUnavailable(f'{self.source}: {e}') from None
+            self._install(chain)
+        else:
+            self.source = 'topic robot_description'
+            qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+            self._sub = node.create_subscription(String, 'robot_description', self._on_description, qos)
+            node.get_logger().info("waiting for the URDF on topic 'robot_description'")
+
+    def _build(self, urdf):
+        return chain_from_urdf(urdf, self._params['base_link'] or None, self._params['tip_link'] or None)
+
+    def _install(self, chain):
+        self.chain = chain
+        self._node.get_logger().info(
+            f"model from {self.source}: {chain.base_link} -> {chain.tip_link}, joints "
+            f"{list(chain.variable_names)}")
+        self._on_model(chain)
+
+    def _on_description(self, msg):
+        try:
+            chain = self._build(msg.data)
+        except KinematicsError as e:
+            kept = ' (keeping the previous model)' if self.chain is not None else ''
+            self._reporter.problem('invalid_model', f'robot_description topic: {e}{kept}')
+            return
+        self._install(chain)

@@ -1,0 +1,42 @@
+"""Joint-state merging by name and refusal of malformed messages (no ROS involved)."""
+import math
+
+from manipulator_kinematics import JointStateMerger
+from manipulator_kinematics import joint_state as js
+
+NAMES = ('a', 'b', 'c')
+
+
+def test_merge_by_name_any_order_and_extra_joints():
+    m = JointStateMerger(NAMES)
+    assert m.update(['gripper', 'c', 'a'], [9.0, 3.0, 1.0], stamp=1.0) is None
+    assert not m.complete and m.missing() == ['b']
+    assert m.update(['b'], [2.0], [0.5], stamp=1.1) is None
+    assert m.complete
+    assert list(m.positions) == [1.0, 2.0, 3.0]
+    assert not m.has_velocities()
+    assert m.update(['gripper'], [1.0]) is None and not m.last_update_touched_chain
+
+
+def test_refusals_name_the_problem_and_change_nothing():
+    m = JointStateMerger(NAMES)
+    m.update(list(NAMES), [1.0, 2.0, 3.0], stamp=5.0)
+    cases = [
+        (([], []), js.EMPTY, 'no names'),
+        ((['a', 'b'], [1.0]), js.LENGTH_MISMATCH, '2 names but 1 positions'),
+        ((['a'], [1.0], [1.0, 2.0]), js.LENGTH_MISMATCH, '1 names but 2 velocities'),
+        ((['a', 'a'], [1.0, 1.0]), js.DUPLICATE_NAME, "'a' twice"),
+        ((['b'], [math.nan]), js.NON_FINITE, "joint 'b' position is nan"),
+        ((['c'], [1.0], [math.inf]), js.NON_FINITE, "joint 'c' velocity is inf"),
+    ]
+    for args, kind, text in cases:
+        problem = m.update(*args)
+        assert problem.kind == kind and text in problem.message, problem
+    problem = m.update(['a'], [7.0], stamp=4.0)
+    assert problem.kind == js.OUT_OF_ORDER and "joint 'a'" in problem.message
+    assert list(m.positions) == [1.0, 2.0, 3.0]
+
+
+def test_nan_in_a_joint_outside_the_chain_is_ignored():
+    m = JointStateMerger(NAMES)
+    assert m.update(['a', 'b', 'c', 'gripper'], [1.0, 2.0, 3.0, math.nan]) is None

@@ -1,0 +1,59 @@
+"""PUMA 560 from its DH table (Craig's modified DH, Craig fig. 3.18-3.21): the Jacobian loses rank
+at the elbow singularity theta3 = -atan2(d4, a3) (Craig exercise 5.14) and at the wrist
+singularity theta5 = 0, and has full rank nearby."""
+import math
+
+import numpy as np
+import pytest
+
+import manipulator_kinematics as mk
+
+A2, A3, D3, D4 = 0.4318, 0.0203, 0.15005, 0.4318
+H = math.pi / 2
+PUMA = [(0, 0, 0), (0, -H, 0), (A2, 0, D3), (A3, -H, D4), (0, H, 0), (0, -H, 0)]
+
+
+@pytest.fixture(scope='module')
+def puma():
+    return mk.chain_from_dh(PUMA, convention='modified')
+
+
+def sigma_min(chain, q):
+    return mk.singularity_report(mk.jacobian_base(chain, q)).sigma_min
+
+
+@pytest.mark.parametrize('seed', range(10))
+def test_elbow_singularity(puma, seed):
+    q = np.random.default_rng(seed).uniform(-2.5, 2.5, 6)
+    q[4] = 0.8                             # keep away from the wrist singularity
+    q[2] = -math.atan2(D4, A3)
+    assert mk.singularity_report(mk.jacobian_base(puma, q)).rank == 5
+    assert sigma_min(puma, q) < 1e-12
+    for dq in (-0.05, 0.05):
+        q_near = q.copy()
+        q_near[2] += dq
+        assert sigma_min(puma, q_near) > 1e-4
+
+
+@pytest.mark.parametrize('seed', range(10))
+def test_wrist_singularity(puma, seed):
+    q = np.random.default_rng(50 + seed).uniform(-2.5, 2.5, 6)
+    q[2] = 0.3
+    q[4] = 0.0
+    assert mk.singularity_report(mk.jacobian_base(puma, q)).rank == 5
+    q[4] = 0.05
+    assert sigma_min(puma, q) > 1e-4
+
+
+def test_elbow_singularity_is_straight_line_through_axes(puma):
+    # Independent geometric fact (the exercise's hint): at the singular theta3, joint 2's axis,
+    # joint 3's axis and the wrist centre lie on one line.
+    q = np.array([0.3, 0.4, -math.atan2(D4, A3), 0.1, 0.7, 0.2])
+    poses = mk.forward_kinematics(puma, q)
+    o2, o3, wrist = poses.origins[1], poses.origins[2], poses.origins[4]
+    z2 = poses.axes[1]
+    u, v = o3 - o2, wrist - o2
+    # project onto the plane normal to the (parallel) axes 2 and 3
+    u -= z2 * (u @ z2)
+    v -= z2 * (v @ z2)
+    assert abs(np.cross(u, v) @ z2) < 1e-12
