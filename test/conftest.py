@@ -5,6 +5,7 @@ This runs before any test module imports rclpy, so the test process and every no
 """
 import os
 import pathlib
+import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DDS_PROFILE = ROOT / 'dds' / 'fastdds_shm_only.xml'
@@ -13,3 +14,54 @@ os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(DDS_PROFILE)
 os.environ['RMW_IMPLEMENTATION'] = 'rmw_fastrtps_cpp'
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
+
+# The colcon overlay, also when pytest is run without sourcing scripts/ros_env.sh.
+_install = ROOT / 'ros_ws' / 'install'
+_prefixes = sorted(p for p in _install.glob('*') if (p / 'share' / p.name / 'package.xml').exists())
+for _p in _prefixes:
+    _site = _p / 'lib' / 'python3.11' / 'site-packages'
+    if str(_site) not in sys.path:
+        sys.path.insert(0, str(_site))
+        os.environ['PYTHONPATH'] = os.pathsep.join(filter(None, [str(_site), os.environ.get('PYTHONPATH')]))
+_ament = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
+for _p in [str(p) for p in _prefixes] + [sys.prefix]:
+    if _p not in _ament:
+        _ament.append(_p)
+os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(filter(None, _ament))
+sys.path.insert(0, str(ROOT / 'test'))
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope='session')
+def ros():
+    """rclpy initialised once for the test process (after the DDS environment above is set)."""
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def probe(ros):
+    from ros_harness import Probe
+    p = Probe(f'probe_{os.getpid()}')
+    yield p
+    p.destroy()
+
+
+@pytest.fixture
+def launch():
+    """launch(package, params=..., remaps=...) -> a running NodeProcess, stopped after the test."""
+    from ros_harness import NodeProcess
+    started = []
+
+    def _launch(package, **kwargs):
+        node = NodeProcess(package, **kwargs)
+        started.append(node)
+        node.check_dds_confinement()
+        return node
+
+    yield _launch
+    for node in started:
+        node.stop()

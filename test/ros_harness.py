@@ -1,0 +1,154 @@
+"""Start nodes from the colcon install as their own processes and talk to them over real DDS.
+
+conftest.py has already put the shared-memory-only Fast DDS profile and this run's ROS_DOMAIN_ID
+into os.environ; every process started here inherits them, and :class:`NodeProcess` checks that
+it did (in /proc/<pid>/environ) before a test may use it.
+"""
+import os
+import pathlib
+import signal
+import subprocess
+import tempfile
+import time
+
+import rclpy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+INSTALL = ROOT / 'ros_ws' / 'install'
+ROBOTS = INSTALL / 'manipulator_kinematics' / 'share' / 'manipulator_kinematics' / 'urdf'
+RELIABLE = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def urdf_path(robot):
+    return str(ROBOTS / f'{robot}.urdf')
+
+
+def _yaml_value(v):
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return '[' + ', '.join(_yaml_value(x) for x in v) + ']'
+    text = str(v).replace('\\', '\\\\').replace('"', '\\"').replace('\n', '\\n')
+    return f'"{text}"'
+
+
+class NodeProcess:
+    """One node started from the install: ``lib/<package>/<executable>`` with a parameters file."""
+
+    def __init__(self, package, executable=None, params=None, remaps=None, name=None, log_dir=None):
+        self.package = package
+        self.executable = executable or package
+        exe = INSTALL / package / 'lib' / package / self.executable
+        if not exe.exists():
+            raise FileNotFoundError(f'{exe} is missing: run make build first')
+        self._tmp = tempfile.TemporaryDirectory(prefix=f'{package}-')
+        params_file = pathlib.Path(self._tmp.name) / 'params.yaml'
+        lines = ['/**:', '  ros__parameters:']
+        lines += [f'    {k}: {_yaml_value(v)}' for k, v in (params or {}).items()]
+        params_file.write_text('\n'.join(lines) + '\n')
+        args = [str(exe), '--ros-args'] + (['--params-file', str(params_file)] if params else [])
+        if name:
+            args += ['-r', f'__node:={name}']
+        for src, dst in (remaps or {}).items():
+            args += ['-r', f'{src}:={dst}']
+        self.log_path = pathlib.Path(self._tmp.name) / 'output.log'
+        self._log = open(self.log_path, 'wb')
+        env = os.environ.copy()
+        assert env.get('FASTRTPS_DEFAULT_PROFILES_FILE', '').endswith('fastdds_shm_only.xml'), \
+            'the DDS profile is not set: conftest.py must run first'
+        self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT, env=env)
+        self.returncode = None
+
+    def check_dds_confinement(self):
+        """The child's own environment carries the shm-only profile and this run's domain."""
+        want = {k: os.environ[k] for k in ('FASTRTPS_DEFAULT_PROFILES_FILE', 'ROS_DOMAIN_ID')}
+        deadline = time.monotonic() + 5.0
+        while True:
+            # Between fork and exec /proc shows the parent's start-up environment: retry until exec.
+            try:
+                raw = pathlib.Path(f'/proc/{self.proc.pid}/environ').read_bytes()
+            except (FileNotFoundError, ProcessLookupError):
+                raw = b''
+            env = dict(item.split('=', 1) for item in raw.decode(errors='replace').split('\0') if '=' in item)
+            if all(env.get(k) == v for k, v in want.items()):
+                break
+            if self.proc.poll() is not None and not env:
+                return None     # already exited (a zombie's environ reads empty): it sends nothing more
+            assert time.monotonic() < deadline, \
+                f'{self.package} runs without the shm-only DDS profile / domain: {[env.get(k) for k in want]}'
+            time.sleep(0.02)
+        return env
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def wait(self, timeout=10.0):
+        self.returncode = self.proc.wait(timeout)
+        return self.returncode
+
+    def stop(self, sig=signal.SIGINT, timeout=10.0):
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.returncode = self.proc.returncode
+        self._log.close()
+        return self.returncode
+
+    def output(self):
+        if not self._log.closed:
+            self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+
+class Probe:
+    """The test's own rclpy node: publishers, collecting subscriptions and spinning helpers."""
+
+    def __init__(self, name='probe'):
+        self.node = rclpy.create_node(name)
+        self.received = {}
+        self._subs = []
+
+    def publisher(self, msg_type, topic, qos=RELIABLE):
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def subscribe(self, msg_type, topic, qos=RELIABLE):
+        box = self.received.setdefault(topic, [])
+        self._subs.append(self.node.create_subscription(msg_type, topic, box.append, qos))
+        return box
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self.node, timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
+
+    def spin_until(self, condition, timeout=10.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if condition():
+                return True
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+        return condition()
+
+    def wait_for_subscribers(self, publisher, count=1, timeout=15.0):
+        assert self.spin_until(lambda: publisher.get_subscription_count() >= count, timeout), \
+            f'no subscriber on {publisher.topic_name} after {timeout} s'
+
+    def wait_for_publishers(self, topic, count=1, timeout=15.0):
+        assert self.spin_until(lambda: self.node.count_publishers(topic) >= count, timeout), \
+            f'no publisher on {topic} after {timeout} s'
+
+    def clear(self):
+        for box in self.received.values():
+            box.clear()
+
+    def destroy(self):
+        self.node.destroy_node()
