@@ -40,18 +40,20 @@ def _yaml_value(v):
 class NodeProcess:
     """One node started from the install: ``lib/<package>/<executable>`` with a parameters file."""
 
-    def __init__(self, package, executable=None, params=None, remaps=None, name=None, log_dir=None):
+    def __init__(self, package, executable=None, params=None, remaps=None, name=None, command=None):
         self.package = package
         self.executable = executable or package
-        exe = INSTALL / package / 'lib' / package / self.executable
-        if not exe.exists():
-            raise FileNotFoundError(f'{exe} is missing: run make build first')
+        if command is None:
+            exe = INSTALL / package / 'lib' / package / self.executable
+            if not exe.exists():
+                raise FileNotFoundError(f'{exe} is missing: run make build first')
+            command = [str(exe)]
         self._tmp = tempfile.TemporaryDirectory(prefix=f'{package}-')
         params_file = pathlib.Path(self._tmp.name) / 'params.yaml'
         lines = ['/**:', '  ros__parameters:']
         lines += [f'    {k}: {_yaml_value(v)}' for k, v in (params or {}).items()]
         params_file.write_text('\n'.join(lines) + '\n')
-        args = [str(exe), '--ros-args'] + (['--params-file', str(params_file)] if params else [])
+        args = list(command) + ['--ros-args'] + (['--params-file', str(params_file)] if params else [])
         if name:
             args += ['-r', f'__node:={name}']
         for src, dst in (remaps or {}).items():

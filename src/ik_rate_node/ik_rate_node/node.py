@@ -1,0 +1,267 @@
+"""ik_rate_node: twist commands of the control point to safe joint velocity commands.
+
+Subscribes ``joint_states`` and ``~/twist_cmd``; publishes, at ``rate`` Hz,
+``~/joint_velocity_cmd`` (Float64MultiArray, command_joints order), ``~/joint_command``
+(JointState), ``~/joint_trajectory`` (when command_out_type is joint_trajectory), ``~/status``
+(Int8, see manipulator_kinematics.resolved_rate) and /diagnostics. All the math is in
+manipulator_kinematics.resolved_rate.
+"""
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import TwistStamped
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, Int8
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from manipulator_kinematics import FrameError, forward_kinematics
+from manipulator_kinematics import resolved_rate as rr
+from manipulator_kinematics.nullspace import OBJECTIVES
+from manipulator_kinematics.solvers import SOLVERS, SolverConfig
+from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
+from manipulator_node_common.joint_state_input import JointStateInput
+from manipulator_node_common.node_main import main_for
+from manipulator_node_common.parameters import ParameterSet, vector_check
+from manipulator_node_common.robot_model import ModelUnavailable, RobotModelSource, declare_model_parameters
+
+STATUS_LEVEL = {rr.OK: OK, rr.DECELERATE_SINGULARITY: WARN, rr.HALT_SINGULARITY: WARN,
+                rr.JOINT_LIMIT: WARN, rr.VELOCITY_SCALED: OK, rr.COMMAND_TIMEOUT: OK,
+                rr.INVALID_INPUT: ERROR, rr.NO_MODEL: ERROR}
+
+
+def _positive_list(value):
+    if any((not math.isfinite(v)) or v <= 0 for v in value):
+        return 'entries must be finite and > 0'
+    return None
+
+
+class IkRateNode(Node):
+    NODE_NAME = 'ik_rate_node'
+
+    def __init__(self):
+        super().__init__(self.NODE_NAME)
+        p = self.params = ParameterSet(self)
+        declare_model_parameters(p)
+        p.declare('command_frame', 'base', "Frame of a twist whose header.frame_id is empty: 'base', "
+                  "'tip' or a chain link.")
+        p.declare('command_in_type', 'speed_units', 'speed_units: m/s and rad/s; unitless: -1..1 '
+                  'scaled by linear_scale and angular_scale.', choices=('speed_units', 'unitless'))
+        p.declare('linear_scale', 0.2, 'm/s of a unitless 1.0 (linear).', low=0.0)
+        p.declare('angular_scale', 0.5, 'rad/s of a unitless 1.0 (angular).', low=0.0)
+        p.declare('solver', 'adaptive_dls', 'Inverse: pinv (truncated SVD), dls (constant damping) or '
+                  'adaptive_dls (damping grows as sigma_min falls below singularity_epsilon).', choices=SOLVERS)
+        p.declare('pinv_cutoff', 1e-4, 'pinv: singular values below this are dropped.', low=0.0)
+        p.declare('damping', 0.05, 'dls: the damping factor lambda.', low=0.0)
+        p.declare('singularity_epsilon', 0.04, 'adaptive_dls: sigma_min below which damping starts.', low=1e-9)
+        p.declare('lambda_max', 0.1, 'adaptive_dls: damping at sigma_min = 0.', low=0.0)
+        p.declare('weighting', 'none', 'Joint-space metric: none, joint (joint_weights) or inertia '
+                  '(kinetic energy, M(q) from the URDF inertials).', choices=('none', 'joint', 'inertia'))
+        p.declare('joint_weights', [0.0], 'weighting=joint: one positive weight per chain joint '
+                  '(chain order); [0.0] means all 1.')
+        p.declare('task_mask', [True] * 6, 'Twist components to control (vx vy vz wx wy wz); the '
+                  'others become redundancy.', check=vector_check(6))
+        p.declare('nullspace_objective', 'none', 'Self-motion objective.', choices=OBJECTIVES)
+        p.declare('nullspace_gain', 0.0, 'Gain on the null-space objective.', low=0.0)
+        p.declare('velocity_scale', 1.0, 'Fraction of the URDF velocity limits allowed.', low=1e-3, high=1.0)
+        p.declare('joint_limit_margin', 0.05, 'Distance (rad or m) from a position limit inside which '
+                  'motion toward it is stopped.', low=0.0)
+        p.declare('halt_all_on_limit', False, 'At a position limit stop all joints, not only that one.')
+        p.declare('singularity_slowdown_threshold', 30.0, 'Condition number where slowing down starts.', low=1.0)
+        p.declare('singularity_stop_threshold', 100.0, 'Condition number where motion stops (unless it '
+                  'moves away from the singularity).', low=1.0)
+        p.declare('singularity_hysteresis', 0.1, 'A stop is released below stop_threshold*(1-hysteresis).',
+                  low=0.0, high=0.9)
+        p.declare('command_timeout', 0.1, 'Seconds (node clock) without a fresh twist before zero '
+                  'velocity; a nonzero header stamp older than this is stale too.', low=1e-3)
+        p.declare('joint_state_timeout', 0.1, 'Seconds without a joint state before zero velocity.', low=1e-3)
+        p.declare('rate', 100.0, 'Output rate (Hz).', low=1.0, high=1000.0, read_only=True)
+        p.declare('command_joints', [''], 'Joint order of ~/joint_velocity_cmd; [""]: chain order.',
+                  read_only=True)
+        p.declare('command_out_type', 'joint_velocity', 'joint_velocity, or joint_trajectory to also '
+                  'publish ~/joint_trajectory (one point: integrated positions and velocities).',
+                  choices=('joint_velocity', 'joint_trajectory'), read_only=True)
+        if p['singularity_slowdown_threshold'] > p['singularity_stop_threshold']:
+            from manipulator_node_common.parameters import ParameterError
+            raise ParameterError("parameter 'singularity_slowdown_threshold' must not exceed "
+                                 "'singularity_stop_threshold'")
+        qos = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_cmd = self.create_publisher(Float64MultiArray, '~/joint_velocity_cmd', qos)
+        self.pub_js = self.create_publisher(JointState, '~/joint_command', qos)
+        self.pub_traj = self.create_publisher(JointTrajectory, '~/joint_trajectory', qos) \
+            if p['command_out_type'] == 'joint_trajectory' else None
+        self.pub_status = self.create_publisher(Int8, '~/status', qos)
+        self.reporter = ProblemReporter(self)
+        self.reporter.set_status(ERROR, 'no robot model yet')
+        self.chain = None
+        self.controller = None
+        self._q = None
+        self._js_time = None
+        self._twist = None          # (base-independent) latest valid command: (frame, vector, receipt, stamp)
+        self._twist_invalid = None
+        self.status = rr.NO_MODEL
+        self.dt = 1.0 / p['rate']
+        self.joint_input = JointStateInput(self, self.reporter, self._on_joint_state)
+        self.create_subscription(TwistStamped, '~/twist_cmd', self._on_twist, qos)
+        self.model = RobotModelSource(self, p, self.reporter, self._on_model)
+        p.on_change(lambda changes: self._build_controller())
+        self.timer = self.create_timer(self.dt, self._tick)
+
+    # ------------------------------------------------------------------ model
+    def _on_model(self, chain):
+        order = [n for n in self.params['command_joints'] if n]
+        if order and sorted(order) != sorted(chain.variable_names):
+            message = (f"parameter 'command_joints' {order} must list exactly the chain joints "
+                       f"{list(chain.variable_names)}")
+            if self.chain is None and self._from_parameter():
+                raise ModelUnavailable(message)
+            self.reporter.problem('invalid_model', message)
+            return
+        try:
+            chain.resolve_frame(self.params['command_frame'])
+        except FrameError as e:
+            if self.chain is None and self._from_parameter():
+                raise ModelUnavailable(f"parameter 'command_frame': {e}") from None
+            self.reporter.problem('invalid_model', str(e))
+            return
+        previous = self.chain
+        self.chain = chain
+        try:
+            self._build_controller()
+        except ValueError as e:
+            self.chain = previous
+            if previous is None and self._from_parameter():
+                raise ModelUnavailable(str(e)) from None
+            self.reporter.problem('invalid_model', str(e))
+            return
+        self.order = order or list(chain.variable_names)
+        self.index = [chain.variable_names.index(n) for n in self.order]
+        self._q = None
+        self.joint_input.set_chain(chain)
+
+    def _from_parameter(self):
+        return bool(self.params['robot_description'] or self.params['urdf_path'])
+
+    def _build_controller(self):
+        if self.chain is None:
+            return
+        p = self.params
+        weights = p['joint_weights']
+        if p['weighting'] == 'joint' and list(weights) != [0.0]:
+            if len(weights) != self.chain.dof or _positive_list(weights):
+                raise ValueError(f"parameter 'joint_weights' needs {self.chain.dof} positive weights")
+        else:
+            weights = [1.0] * self.chain.dof
+        cfg = rr.ControllerConfig(
+            solver=SolverConfig(p['solver'], p['pinv_cutoff'], p['damping'], p['singularity_epsilon'], p['lambda_max']),
+            weighting=p['weighting'], joint_weights=tuple(weights), task_mask=tuple(bool(x) for x in p['task_mask']),
+            nullspace_objective=p['nullspace_objective'], nullspace_gain=p['nullspace_gain'],
+            velocity_scale=p['velocity_scale'], joint_limit_margin=p['joint_limit_margin'],
+            halt_all_on_limit=p['halt_all_on_limit'], slowdown_threshold=p['singularity_slowdown_threshold'],
+            stop_threshold=p['singularity_stop_threshold'], hysteresis=p['singularity_hysteresis'],
+            tcp_offset=tuple(p['tcp_offset']))
+        self.controller = rr.ResolvedRateController(self.chain, cfg)
+
+    # ------------------------------------------------------------------ inputs
+    def _on_joint_state(self, msg, merger):
+        self._q = merger.positions.copy()
+        self._js_time = self.get_clock().now()
+
+    def _on_twist(self, msg):
+        v = [msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z,
+             msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z]
+        now = self.get_clock().now()
+        if not all(math.isfinite(x) for x in v):
+            self._twist, self._twist_invalid = None, f'twist command has a non-finite component {v}'
+            self.reporter.problem('non_finite_twist', self._twist_invalid)
+            return
+        frame = msg.header.frame_id or self.params['command_frame']
+        if self.chain is not None:
+            try:
+                self.chain.resolve_frame(frame)
+            except FrameError as e:
+                self._twist, self._twist_invalid = None, f'twist command rejected: {e}'
+                self.reporter.problem('unknown_frame', self._twist_invalid)
+                return
+        if self.params['command_in_type'] == 'unitless':
+            if any(abs(x) > 1.0 for x in v):
+                self.reporter.problem('unitless_range', f'unitless twist command {v} outside -1..1; clipped',
+                                      level=WARN)
+            v = [max(-1.0, min(1.0, x)) for x in v]
+            v = [x * self.params['linear_scale'] for x in v[:3]] + [x * self.params['angular_scale'] for x in v[3:]]
+        stamp = Time.from_msg(msg.header.stamp, clock_type=self.get_clock().clock_type)
+        self._twist = (frame, np.array(v), now, stamp if (msg.header.stamp.sec or msg.header.stamp.nanosec) else None)
+        self._twist_invalid = None
+
+    # ------------------------------------------------------------------ control loop
+    def _tick(self):
+        if self.chain is None:
+            self._publish_status(rr.NO_MODEL, 'no robot model yet')
+            return
+        now = self.get_clock().now()
+        if self._q is None:
+            return self._publish_zero(rr.COMMAND_TIMEOUT, 'no joint state yet', None)
+        if (now - self._js_time).nanoseconds * 1e-9 > self.params['joint_state_timeout']:
+            return self._publish_zero(rr.COMMAND_TIMEOUT, 'joint states are stale', self._q)
+        if self._twist_invalid:
+            return self._publish_zero(rr.INVALID_INPUT, self._twist_invalid, self._q)
+        if self._twist is None:
+            return self._publish_zero(rr.COMMAND_TIMEOUT, 'no twist command yet', self._q)
+        frame, v, receipt, stamp = self._twist
+        timeout = self.params['command_timeout']
+        if (now - receipt).nanoseconds * 1e-9 > timeout or \
+                (stamp is not None and (now - stamp).nanoseconds * 1e-9 > timeout):
+            return self._publish_zero(rr.COMMAND_TIMEOUT, 'twist command timed out', self._q)
+        q = self._q
+        R = forward_kinematics(self.chain, q).frame(frame)[:3, :3]
+        twist_base = np.concatenate((R @ v[:3], R @ v[3:]))
+        result = self.controller.step(q, twist_base, self.dt)
+        names = ', '.join(rr.STATUS_NAMES[f] for f in result.flags) or 'OK'
+        text = f'{names}; condition number {result.condition_number:.4g}, scale {result.scale:.3g}'
+        if result.limited_joints:
+            text += f"; at a position limit: {', '.join(result.limited_joints)}"
+        self._publish(result.q_dot, result.status, text, q)
+
+    def _publish_zero(self, status, text, q):
+        self._publish(np.zeros(self.chain.dof), status, text, q)
+
+    def _publish(self, q_dot, status, text, q):
+        stamp = self.get_clock().now().to_msg()
+        ordered = [float(q_dot[i]) for i in self.index]
+        self.pub_cmd.publish(Float64MultiArray(data=ordered))
+        js = JointState(name=list(self.order), velocity=ordered)
+        js.header.stamp = stamp
+        if q is not None:
+            q_next = q + q_dot * self.dt
+            js.position = [float(q_next[i]) for i in self.index]
+            if self.pub_traj is not None:
+                traj = JointTrajectory(joint_names=list(self.order))
+                traj.header.stamp = stamp
+                point = JointTrajectoryPoint(positions=js.position, velocities=ordered)
+                point.time_from_start = Duration(sec=0, nanosec=int(self.dt * 1e9))
+                traj.points = [point]
+                self.pub_traj.publish(traj)
+        self.pub_js.publish(js)
+        self._publish_status(status, text)
+
+    def _publish_status(self, status, text):
+        self.status = status
+        self.pub_status.publish(Int8(data=status))
+        self.reporter.set_status(STATUS_LEVEL[status], f'{rr.STATUS_NAMES[status]}: {text}',
+                                 {'status': rr.STATUS_NAMES[status]})
+
+    def on_shutdown(self):
+        """A last zero command so a forward controller does not hold the last velocity."""
+        if self.chain is not None:
+            self._publish_zero(rr.COMMAND_TIMEOUT, 'shutting down', None)
+
+    def on_callback_error(self, error):
+        self.reporter.problem('internal_error', repr(error))
+        if self.chain is not None:
+            self._publish_zero(rr.INVALID_INPUT, f'internal error {error!r}', None)
+
+
+main = main_for(IkRateNode)

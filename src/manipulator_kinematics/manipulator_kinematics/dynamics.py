@@ -1,0 +1,84 @@
+"""Gravity torques and the joint-space inertia matrix from the URDF inertials.
+
+Each chain frame k carries one lumped body (its link plus links fixed to it):
+mass m_k, centre of mass c_k and inertia I_k about c_k, in frame k (``chain.inertials``).
+"""
+import numpy as np
+
+from .kinematics import forward_kinematics
+from .spatial import skew
+
+STANDARD_GRAVITY = (0.0, 0.0, -9.81)
+
+
+def _com_world(chain, poses):
+    masses = np.array([b.mass for b in chain.inertials])
+    coms = np.array([poses.rotations[k] @ b.com + poses.origins[k] for k, b in enumerate(chain.inertials)])
+    return masses, coms
+
+
+def gravity_torques(chain, q, gravity=STANDARD_GRAVITY):
+    """tau_g(q): the joint torques that hold the arm still against gravity (``gravity`` in m/s^2,
+    base_link axes). tau_g = dV/dq with V = -sum_k m_k g . c_k(q), i.e.
+    tau_j = z_j . sum_{k >= j} (c_k - o_j) x (-m_k g) for a revolute joint,
+    tau_j = z_j . sum_{k >= j} (-m_k g) for a prismatic one, with suffix sums (O(n))."""
+    poses = forward_kinematics(chain, q)
+    g = np.asarray(gravity, dtype=float)
+    masses, coms = _com_world(chain, poses)
+    n = len(chain.joints)
+    tau = np.empty(n)
+    M_suffix = 0.0
+    S_suffix = np.zeros(3)
+    for j in range(n - 1, -1, -1):
+        M_suffix += masses[j]
+        S_suffix = S_suffix + masses[j] * coms[j]
+        z, o = poses.axes[j], poses.origins[j]
+        if chain.is_prismatic[j]:
+            tau[j] = -M_suffix * (z @ g)
+        else:
+            tau[j] = z @ np.cross(S_suffix - M_suffix * o, -g)
+    return chain.mimic_matrix.T @ tau
+
+
+def potential_energy(chain, q, gravity=STANDARD_GRAVITY):
+    """V(q) = -sum_k m_k g . c_k(q) (J); its gradient is gravity_torques."""
+    masses, coms = _com_world(chain, forward_kinematics(chain, q))
+    return float(-masses @ (coms @ np.asarray(gravity, dtype=float)))
+
+
+def mass_matrix(chain, q):
+    """Joint-space inertia M(q) by the composite rigid body algorithm (Featherstone ch. 6), with
+    spatial quantities about the base origin in base axes (angular first):
+    joint motion s_i = [z_i; o_i x z_i] (revolute) or [0; z_i] (prismatic), body spatial inertia
+    I_k = [[Ic + m [c][c]^T, m [c]], [m [c]^T, m 1]], composite I^c_i = sum_{k >= i} I_k and
+    M_ij = s_i^T I^c_max(i,j) s_j. Kinetic energy is q_dot^T M q_dot / 2."""
+    poses = forward_kinematics(chain, q)
+    n = len(chain.joints)
+    S = np.zeros((n, 6))
+    for i in range(n):
+        z, o = poses.axes[i], poses.origins[i]
+        if chain.is_prismatic[i]:
+            S[i, 3:] = z
+        else:
+            S[i, :3] = z
+            S[i, 3:] = np.cross(o, z)
+    M = np.zeros((n, n))
+    Ic = np.zeros((6, 6))
+    for k in range(n - 1, -1, -1):
+        body = chain.inertials[k]
+        if body.mass > 0.0:
+            R = poses.rotations[k]
+            c = R @ body.com + poses.origins[k]
+            C = skew(c)
+            I = np.empty((6, 6))
+            I[:3, :3] = R @ body.inertia @ R.T + body.mass * C @ C.T
+            I[:3, 3:] = body.mass * C
+            I[3:, :3] = body.mass * C.T
+            I[3:, 3:] = body.mass * np.eye(3)
+            Ic = Ic + I
+        F = Ic @ S[k]
+        M[k, k] = S[k] @ F
+        for j in range(k):
+            M[j, k] = M[k, j] = S[j] @ F
+    A = chain.mimic_matrix
+    return A.T @ M @ A

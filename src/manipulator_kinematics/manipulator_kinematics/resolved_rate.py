@@ -1,0 +1,157 @@
+"""Resolved-rate control, ROS-free: a twist of the control point to safe joint velocities.
+
+One :meth:`ResolvedRateController.step` does, in order:
+1. J at the control point (tip + tcp_offset) in base axes; rows kept by ``task_mask``;
+2. q_dot = J_W^# v + gain * N_W z (solvers.solve; weighting none / joint / inertia M(q));
+3. singularity: slow down linearly as the condition number rises from ``slowdown_threshold`` to
+   ``stop_threshold`` and stop there, unless the motion lowers the condition number; once stopped
+   it stays stopped until the condition number falls below stop_threshold * (1 - hysteresis);
+4. position limits: a joint within ``joint_limit_margin`` of a limit and moving toward it is
+   stopped (all joints when ``halt_all_on_limit``);
+5. velocity limits: the whole q_dot scaled by one factor so every |q_dot_i| <= limit_i * scale.
+"""
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from .dynamics import mass_matrix
+from .kinematics import jacobian
+from .nullspace import objective_velocity
+from .solvers import SolverConfig, solve
+
+# Status codes (stable: ik_rate_node publishes them on ~/status).
+OK = 0
+DECELERATE_SINGULARITY = 1
+HALT_SINGULARITY = 2
+JOINT_LIMIT = 3
+VELOCITY_SCALED = 4
+COMMAND_TIMEOUT = 5
+INVALID_INPUT = 6
+NO_MODEL = 7
+STATUS_NAMES = {OK: 'OK', DECELERATE_SINGULARITY: 'DECELERATE_SINGULARITY',
+                HALT_SINGULARITY: 'HALT_SINGULARITY', JOINT_LIMIT: 'JOINT_LIMIT',
+                VELOCITY_SCALED: 'VELOCITY_SCALED', COMMAND_TIMEOUT: 'COMMAND_TIMEOUT',
+                INVALID_INPUT: 'INVALID_INPUT', NO_MODEL: 'NO_MODEL'}
+
+
+@dataclass
+class ControllerConfig:
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    weighting: str = 'none'                  # none | joint | inertia
+    joint_weights: tuple = ()                # for weighting == 'joint'
+    task_mask: tuple = (True,) * 6
+    nullspace_objective: str = 'none'
+    nullspace_gain: float = 0.0
+    velocity_scale: float = 1.0
+    joint_limit_margin: float = 0.05         # rad or m
+    halt_all_on_limit: bool = False
+    slowdown_threshold: float = 30.0
+    stop_threshold: float = 100.0
+    hysteresis: float = 0.1
+    tcp_offset: tuple = (0.0, 0.0, 0.0)
+
+
+@dataclass
+class StepResult:
+    q_dot: np.ndarray
+    status: int
+    condition_number: float
+    scale: float
+    flags: tuple                             # every status that applied, most severe first
+    limited_joints: tuple = ()
+
+
+class ResolvedRateController:
+    def __init__(self, chain, config=None):
+        self.chain = chain
+        self.config = config or ControllerConfig()
+        self._halted = False
+        self.mask = np.array(self.config.task_mask, dtype=bool)
+        if self.mask.shape != (6,):
+            raise ValueError('task_mask must have 6 entries (vx vy vz wx wy wz)')
+        if self.config.weighting == 'joint':
+            w = np.asarray(self.config.joint_weights, dtype=float)
+            if w.shape != (chain.dof,) or np.any(w <= 0) or not np.all(np.isfinite(w)):
+                raise ValueError(f'joint_weights must be {chain.dof} positive numbers')
+            self._W = np.diag(w)
+        elif self.config.weighting in ('none', 'inertia'):
+            self._W = None
+        else:
+            raise ValueError(f"weighting '{self.config.weighting}' is not none, joint or inertia")
+        self.tcp = np.asarray(self.config.tcp_offset, dtype=float)
+        self.vel_limits = chain.velocity_limits * self.config.velocity_scale
+
+    def reset(self):
+        self._halted = False
+
+    def _weight(self, q):
+        if self.config.weighting == 'inertia':
+            return mass_matrix(self.chain, q)
+        return self._W
+
+    def _condition(self, q):
+        s = np.linalg.svd(jacobian(self.chain, q, 'base', self.tcp)[self.mask], compute_uv=False)
+        return float(s[0] / s[-1]) if s[-1] > 1e-12 else math.inf
+
+    def raw_velocity(self, q, twist_base):
+        """q_dot before the safety stages (for tests and diagnostics)."""
+        cfg = self.config
+        J = jacobian(self.chain, q, 'base', self.tcp)[self.mask]
+        z = None
+        if cfg.nullspace_objective != 'none' and cfg.nullspace_gain != 0.0:
+            z = cfg.nullspace_gain * objective_velocity(cfg.nullspace_objective, self.chain, q,
+                                                         self.tcp, self.mask)
+        sol = solve(J, np.asarray(twist_base, dtype=float)[self.mask], cfg.solver, self._weight(q), z)
+        s = np.linalg.svd(J, compute_uv=False)
+        cond = float(s[0] / s[-1]) if s[-1] > 1e-12 else math.inf
+        return sol.q_dot, cond
+
+    def step(self, q, twist_base, dt):
+        """Joint velocities for the base-axes twist [v; w] of the control point, and the status."""
+        cfg = self.config
+        q = np.asarray(q, dtype=float)
+        q_dot, cond = self.raw_velocity(q, twist_base)
+        flags = []
+        scale = 1.0
+        # --- singularity: slow down / stop unless moving away (with hysteresis)
+        probe_dt = max(dt, 1e-3)
+        cond_next = self._condition(q + q_dot * probe_dt)
+        moving_away = cond_next < cond
+        release = cfg.stop_threshold * (1.0 - cfg.hysteresis)
+        if self._halted and (cond < release or moving_away):
+            self._halted = False
+        if not moving_away:
+            if cond >= cfg.stop_threshold or self._halted:
+                self._halted = True
+                scale = 0.0
+                flags.append(HALT_SINGULARITY)
+            elif cond > cfg.slowdown_threshold:
+                scale = (cfg.stop_threshold - cond) / (cfg.stop_threshold - cfg.slowdown_threshold)
+                flags.append(DECELERATE_SINGULARITY)
+        q_dot = q_dot * scale
+        # --- position limits
+        margin = cfg.joint_limit_margin
+        near_hi = (q >= self.chain.upper_limits - margin) & (q_dot > 0)
+        near_lo = (q <= self.chain.lower_limits + margin) & (q_dot < 0)
+        blocked = near_hi | near_lo
+        limited = tuple(self.chain.variable_names[i] for i in np.flatnonzero(blocked))
+        if blocked.any():
+            flags.append(JOINT_LIMIT)
+            if cfg.halt_all_on_limit:
+                q_dot = np.zeros_like(q_dot)
+            else:
+                q_dot = np.where(blocked, 0.0, q_dot)
+        # --- velocity limits: one factor for all joints
+        with np.errstate(divide='ignore', invalid='ignore'):
+            ratios = np.where(np.abs(q_dot) > 0, self.vel_limits / np.abs(q_dot), np.inf)
+        factor = float(min(1.0, ratios.min())) if ratios.size else 1.0
+        if factor < 1.0:
+            q_dot = q_dot * factor
+            flags.append(VELOCITY_SCALED)
+        if not np.all(np.isfinite(q_dot)):
+            return StepResult(np.zeros_like(q_dot), INVALID_INPUT, cond, 0.0, (INVALID_INPUT,))
+        order = [HALT_SINGULARITY, JOINT_LIMIT, DECELERATE_SINGULARITY, VELOCITY_SCALED]
+        flags.sort(key=order.index)
+        status = flags[0] if flags else OK
+        return StepResult(q_dot, status, cond, scale * factor, tuple(flags), limited)

@@ -1,0 +1,88 @@
+"""Inverse differential kinematics: q_dot from a task velocity v with J q_dot = v.
+
+All solvers work through the SVD J = U diag(sigma) V^T:
+
+* ``pinv``: the Moore-Penrose pseudo-inverse with singular values below ``cutoff`` dropped
+  (J^+ = J^T (J J^T)^-1 at full row rank, source notes eq. 3-50);
+* ``dls``: damped least squares, q_dot = J^T (J J^T + lambda^2 I)^-1 v,
+  i.e. sum sigma / (sigma^2 + lambda^2) v_i u_i^T;
+* ``adaptive_dls``: dls with lambda^2 = (1 - (sigma_min / epsilon)^2) lambda_max^2 when
+  sigma_min < epsilon, else 0 (continuous in sigma_min).
+
+A weighting W (symmetric positive definite, e.g. the kinetic-energy metric M(q)) gives the
+weighted pseudo-inverse J_W^+ = W^-1 J^T (J W^-1 J^T)^-1, which minimises q_dot^T W q_dot
+(source notes eqs. 3-44 to 3-49). It is solved by the change of variables W = L L^T,
+q_dot = L^-T y, so J q_dot = (J L^-T) y and the unweighted solver applies to J L^-T.
+The null-space projector is built the same way, N_W = L^-T (I - V_r V_r^T) L^T, so J N_W z = 0
+for any z: null-space motion never disturbs the task.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+SOLVERS = ('pinv', 'dls', 'adaptive_dls')
+
+
+def adaptive_damping_squared(sigma_min, epsilon, lambda_max):
+    """lambda^2 = (1 - (sigma_min/epsilon)^2) lambda_max^2 for sigma_min < epsilon, else 0."""
+    if sigma_min >= epsilon:
+        return 0.0
+    return (1.0 - (sigma_min / epsilon) ** 2) * lambda_max ** 2
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    solver: str = 'adaptive_dls'
+    pinv_cutoff: float = 1e-4        # pinv: singular values below this are dropped
+    damping: float = 0.05            # dls: constant lambda
+    epsilon: float = 0.04            # adaptive_dls: sigma_min where damping starts
+    lambda_max: float = 0.1          # adaptive_dls: damping at sigma_min = 0
+    rank_tolerance: float = 1e-9     # what counts as a zero singular value for the null space
+
+
+@dataclass
+class Solution:
+    q_dot: np.ndarray
+    singular_values: np.ndarray      # of J (weighted: of J L^-T)
+    damping_squared: float
+    nullspace: np.ndarray            # n x n projector N_W
+
+
+def solve(J, v, config=SolverConfig(), weight=None, nullspace_velocity=None):
+    """q_dot = J_W^#(v) + N_W z for the m x n task Jacobian J (any m <= 6, e.g. after a mask)."""
+    J = np.asarray(J, dtype=float)
+    v = np.asarray(v, dtype=float)
+    n = J.shape[1]
+    if weight is None:
+        L_inv_T = None
+        Jh = J
+    else:
+        L = np.linalg.cholesky(np.asarray(weight, dtype=float))
+        L_inv_T = np.linalg.inv(L).T          # q_dot = L^-T y
+        Jh = J @ L_inv_T
+    U, s, Vt = np.linalg.svd(Jh, full_matrices=True)
+    r = len(s)
+    if config.solver == 'pinv':
+        inv = np.where(s > config.pinv_cutoff, 1.0 / np.where(s > 0, s, 1.0), 0.0)
+        lam2 = 0.0
+    elif config.solver == 'dls':
+        lam2 = config.damping ** 2
+        inv = s / (s ** 2 + lam2)
+    elif config.solver == 'adaptive_dls':
+        lam2 = adaptive_damping_squared(s[-1] if r else 0.0, config.epsilon, config.lambda_max)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            inv = np.where(s ** 2 + lam2 > 0, s / (s ** 2 + lam2), 0.0)
+    else:
+        raise ValueError(f"solver '{config.solver}' is not one of {SOLVERS}")
+    y = Vt[:r].T @ (inv * (U[:, :r].T @ v))
+    rank = int(np.sum(s > config.rank_tolerance))
+    Vr = Vt[:rank].T
+    N_hat = np.eye(n) - Vr @ Vr.T
+    if L_inv_T is None:
+        q_dot, N = y, N_hat
+    else:
+        q_dot = L_inv_T @ y
+        N = L_inv_T @ N_hat @ np.linalg.inv(L_inv_T)
+    if nullspace_velocity is not None:
+        q_dot = q_dot + N @ np.asarray(nullspace_velocity, dtype=float)
+    return Solution(q_dot, s, lam2, N)

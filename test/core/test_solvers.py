@@ -1,0 +1,135 @@
+"""Solvers against their closed forms; null-space motion leaves the task untouched; the
+resolved-rate safety stages."""
+import math
+
+import numpy as np
+import pytest
+
+import manipulator_kinematics as mk
+from manipulator_kinematics import robots
+from manipulator_kinematics import resolved_rate as rr
+from manipulator_kinematics.dynamics import mass_matrix
+from manipulator_kinematics.solvers import SolverConfig, adaptive_damping_squared, solve
+
+
+@pytest.fixture(scope='module')
+def panda():
+    return robots.load('panda')
+
+
+Q0 = np.array([0.1, -0.4, 0.2, -2.0, 0.1, 1.5, 0.3])
+
+
+def test_pinv_and_dls_closed_forms(panda):
+    J = mk.jacobian_base(panda, Q0)
+    v = np.array([0.1, -0.05, 0.02, 0.1, 0.0, -0.2])
+    sol = solve(J, v, SolverConfig('pinv'))
+    np.testing.assert_allclose(sol.q_dot, J.T @ np.linalg.solve(J @ J.T, v), atol=1e-12)
+    np.testing.assert_allclose(J @ sol.q_dot, v, atol=1e-12)
+    lam = 0.07
+    sol = solve(J, v, SolverConfig('dls', damping=lam))
+    np.testing.assert_allclose(sol.q_dot, J.T @ np.linalg.solve(J @ J.T + lam ** 2 * np.eye(6), v), atol=1e-12)
+
+
+@pytest.mark.parametrize('weighting', ['joint', 'inertia'])
+def test_weighted_pinv_closed_form_and_nullspace(panda, weighting):
+    J = mk.jacobian_base(panda, Q0)
+    W = np.diag([1, 2, 3, 4, 5, 6, 7.0]) if weighting == 'joint' else mass_matrix(panda, Q0)
+    v = np.array([0.1, -0.05, 0.02, 0.1, 0.0, -0.2])
+    Wi = np.linalg.inv(W)
+    expected = Wi @ J.T @ np.linalg.solve(J @ Wi @ J.T, v)
+    z = np.random.default_rng(0).normal(size=7)
+    sol = solve(J, v, SolverConfig('pinv'), W)
+    np.testing.assert_allclose(sol.q_dot, expected, atol=1e-10)
+    with_null = solve(J, v, SolverConfig('pinv'), W, z)
+    np.testing.assert_allclose(J @ with_null.q_dot, v, atol=1e-10)            # task untouched
+    assert not np.allclose(with_null.q_dot, sol.q_dot)                         # but the joints move
+    # the weighted solution is the W-smallest among all solutions
+    assert sol.q_dot @ W @ sol.q_dot <= with_null.q_dot @ W @ with_null.q_dot + 1e-12
+
+
+def test_adaptive_damping_is_continuous_in_sigma_min():
+    eps, lmax = 0.04, 0.1
+    assert adaptive_damping_squared(eps, eps, lmax) == 0.0
+    assert adaptive_damping_squared(eps * (1 - 1e-9), eps, lmax) == pytest.approx(0.0, abs=1e-10)
+    assert adaptive_damping_squared(0.0, eps, lmax) == pytest.approx(lmax ** 2)
+    xs = np.linspace(0, 2 * eps, 2001)
+    ys = np.array([adaptive_damping_squared(x, eps, lmax) for x in xs])
+    assert np.max(np.abs(np.diff(ys))) < 1e-4
+
+
+def test_adaptive_dls_output_continuous_through_singularity():
+    chain = robots.load('planar3')
+    v = np.array([0.1, 0.05, 0, 0, 0, 0.0])
+    mask = np.array([1, 1, 0, 0, 0, 1], dtype=bool)
+
+    def largest_jump(steps):
+        prev, jump = None, 0.0
+        for t2 in np.linspace(0.3, -0.3, steps):        # through the stretched-out singularity
+            J = mk.jacobian_base(chain, [0.2, t2, 0.1])[mask]
+            qd = solve(J, v[mask], SolverConfig('adaptive_dls')).q_dot
+            assert np.all(np.isfinite(qd))
+            if prev is not None:
+                jump = max(jump, float(np.max(np.abs(qd - prev))))
+            prev = qd
+        return jump
+
+    # continuity: ten times finer sampling gives (about) ten times smaller jumps, no step
+    coarse, fine = largest_jump(601), largest_jump(6001)
+    assert fine < coarse / 5
+
+
+def test_velocity_limits_scale_uniformly(panda):
+    ctl = rr.ResolvedRateController(panda, rr.ControllerConfig(slowdown_threshold=1e6, stop_threshold=1e7))
+    twist = np.array([2.0, 0, 0, 0, 0, 3.0])                # far beyond the limits
+    raw, _ = ctl.raw_velocity(Q0, twist)
+    out = ctl.step(Q0, twist, 0.01)
+    assert out.status == rr.VELOCITY_SCALED
+    assert np.all(np.abs(out.q_dot) <= panda.velocity_limits + 1e-12)
+    np.testing.assert_allclose(out.q_dot / np.linalg.norm(out.q_dot), raw / np.linalg.norm(raw), atol=1e-12)
+    assert max(np.abs(out.q_dot) / panda.velocity_limits) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize('halt_all', [False, True])
+def test_position_limit_stops_joint_moving_toward_it(panda, halt_all):
+    ctl = rr.ResolvedRateController(panda, rr.ControllerConfig(joint_limit_margin=0.05, halt_all_on_limit=halt_all,
+                                                               slowdown_threshold=1e6, stop_threshold=1e7))
+    q = Q0.copy()
+    q[3] = panda.upper_limits[3] - 0.01                    # joint 4 at its upper limit (-0.0698)
+    twist = np.array([0.05, 0, 0.05, 0, 0, 0])
+    raw, _ = ctl.raw_velocity(q, twist)
+    out = ctl.step(q, twist, 0.01)
+    if raw[3] > 0:
+        assert out.status == rr.JOINT_LIMIT and out.limited_joints == ('panda_joint4',)
+        assert out.q_dot[3] == 0.0
+        if halt_all:
+            assert np.all(out.q_dot == 0)
+        else:
+            np.testing.assert_allclose(np.delete(out.q_dot, 3), np.delete(raw, 3))
+    raw_away, _ = ctl.raw_velocity(q, -twist)               # moving away is allowed
+    out_away = ctl.step(q, -twist, 0.01)
+    if raw_away[3] < 0:
+        assert out_away.status != rr.JOINT_LIMIT
+
+
+def test_singularity_slowdown_stop_and_hysteresis():
+    chain = robots.load('planar3')
+    cfg = rr.ControllerConfig(task_mask=(1, 1, 0, 0, 0, 0), slowdown_threshold=10, stop_threshold=40,
+                              hysteresis=0.2)
+    ctl = rr.ResolvedRateController(chain, cfg)
+    out_dir = np.array([1.0, 0, 0, 0, 0, 0]) * 0.05         # pull the tip outwards, along the arm
+    q = np.array([0.0, 0.8, 0.6])
+    statuses = []
+    for _ in range(4000):
+        out = ctl.step(q, out_dir, 0.01)
+        statuses.append(out.status)
+        q = q + out.q_dot * 0.01
+        if out.status == rr.HALT_SINGULARITY:
+            break
+    assert rr.DECELERATE_SINGULARITY in statuses and statuses[-1] == rr.HALT_SINGULARITY
+    # halted: the same command keeps it halted (no jitter) ...
+    for _ in range(20):
+        assert ctl.step(q, out_dir, 0.01).status == rr.HALT_SINGULARITY
+    # ... and a command back towards the workspace lowers the condition number: released
+    back = ctl.step(q, -out_dir, 0.01)
+    assert back.status != rr.HALT_SINGULARITY and np.linalg.norm(back.q_dot) > 0

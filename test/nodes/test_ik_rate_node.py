@@ -1,0 +1,240 @@
+"""ik_rate_node in closed loop with a simulated robot (both their own processes), over
+shared-memory DDS. Checks use the core's finite-difference Jacobian, not the node's own."""
+import math
+import signal
+import sys
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, Int8
+from trajectory_msgs.msg import JointTrajectory
+
+import manipulator_kinematics as mk
+from manipulator_kinematics import resolved_rate as rr
+from ros_harness import ROOT, urdf_path
+
+NS = '/ik_rate_node'
+RATE = 100.0
+DT = 1.0 / RATE
+Q0 = {'ur5e': [0.2, -1.2, 1.5, -1.6, -1.4, 0.3],
+      'panda': [0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.6],
+      'iiwa14': [0.2, 0.5, 0.1, -1.2, 0.2, 0.8, 0.1],
+      'planar3': [0.3, 0.8, 0.6]}
+
+
+class IkSession:
+    def __init__(self, launch, probe, robot, params=None, q0=None, sim_args=()):
+        self.robot = robot
+        self.chain = mk.chain_from_urdf(urdf_path(robot))
+        self.probe = probe
+        q0 = Q0[robot] if q0 is None else q0
+        self.started = time.monotonic()
+        self.sim = launch('sim_robot', command=[sys.executable, str(ROOT / 'test' / 'sim_robot.py'),
+                                                '--urdf', urdf_path(robot), '--q0', ','.join(map(repr, q0)),
+                                                '--dt', repr(DT), *sim_args])
+        base = {'urdf_path': urdf_path(robot), 'rate': RATE}
+        base.update(params or {})
+        self.node = launch('ik_rate_node', params=base)
+        self.twist_pub = probe.publisher(TwistStamped, f'{NS}/twist_cmd')
+        self.cmd = probe.subscribe(Float64MultiArray, f'{NS}/joint_velocity_cmd')
+        self.joint_command = probe.subscribe(JointState, f'{NS}/joint_command')
+        self.status = probe.subscribe(Int8, f'{NS}/status')
+        self.states = probe.subscribe(JointState, '/joint_states')
+        probe.wait_for_subscribers(self.twist_pub)
+        assert probe.spin_until(lambda: len(self.joint_command) > 5 and len(self.states) > 5, 15.0)
+
+    def twist(self, v, frame='', stamp=True):
+        msg = TwistStamped()
+        msg.header.frame_id = frame
+        if stamp:
+            msg.header.stamp = self.probe.node.get_clock().now().to_msg()
+        (msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z,
+         msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z) = map(float, v)
+        return msg
+
+    def drive(self, v, frame='', seconds=1.0, rate=100.0, **kw):
+        """Publish the twist at ``rate`` for ``seconds``; returns the joint commands received."""
+        start = len(self.joint_command)
+        end = self.probe.node.get_clock().now().nanoseconds + int(seconds * 1e9)
+        while self.probe.node.get_clock().now().nanoseconds < end:
+            self.twist_pub.publish(self.twist(v, frame, **kw))
+            self.probe.spin_for(1.0 / rate)
+        return self.joint_command[start:]
+
+    def used_q(self, js):
+        """The joint positions the node used: it publishes q + q_dot dt."""
+        return np.array(js.position) - np.array(js.velocity) * DT
+
+
+def base_twist(chain, q, v, frame):
+    R = mk.forward_kinematics(chain, q).frame(frame or 'base')[:3, :3]
+    return np.concatenate((R @ v[:3], R @ v[3:]))
+
+
+@pytest.mark.parametrize('robot', ['ur5e', 'panda', 'iiwa14'])
+def test_closed_loop_tip_twist_matches_command(launch, probe, robot):
+    s = IkSession(launch, probe, robot, params={'solver': 'pinv'})
+    chain = s.chain
+    middle = chain.joints[2].child_link
+    p_start = None
+    for frame, v in [('base_link', [0.04, -0.03, 0.02, 0, 0, 0]),
+                     (chain.tip_link, [0.02, 0.01, -0.03, 0.1, -0.05, 0.08]),
+                     (middle, [-0.02, 0.03, 0.01, 0.0, 0.1, -0.1]),
+                     ('', [0.0, 0.0, 0.03, 0.05, 0.0, 0.0])]:   # empty frame_id: command_frame (base)
+        v = np.array(v)
+        probe.spin_for(0.3)               # let the previous command time out: outputs go to zero
+        msgs = [m for m in s.drive(v, frame, seconds=1.0) if any(m.velocity)]
+        assert len(msgs) > 50, frame
+        for m in msgs[5:]:
+            q = s.used_q(m)
+            J = mk.jacobian_finite_difference(chain, q, 'base')
+            np.testing.assert_allclose(J @ np.array(m.velocity), base_twist(chain, q, v, frame), atol=1e-6)
+        if frame == 'base_link':
+            # the pose moved where the integral of the commanded twist says
+            first, last = msgs[0], msgs[-1]
+            p_start = mk.forward_kinematics(chain, s.used_q(first)).tip[:3, 3]
+            p_end = mk.forward_kinematics(chain, np.array(last.position)).tip[:3, 3]
+            n_applied = sum(1 for m in s.joint_command if any(m.velocity) and
+                            (m.header.stamp.sec, m.header.stamp.nanosec) >=
+                            (first.header.stamp.sec, first.header.stamp.nanosec) and
+                            (m.header.stamp.sec, m.header.stamp.nanosec) <=
+                            (last.header.stamp.sec, last.header.stamp.nanosec))
+            np.testing.assert_allclose(p_end - p_start, v[:3] * DT * n_applied, atol=2e-4)
+    assert p_start is not None
+    assert all(st.data in (rr.OK, rr.COMMAND_TIMEOUT) for st in s.status)
+
+
+def test_redundant_arm_nullspace_motion_keeps_tip_twist(launch, probe):
+    s = IkSession(launch, probe, 'panda', params={'solver': 'pinv', 'nullspace_objective': 'joint_centering',
+                                                  'nullspace_gain': 2.0, 'weighting': 'inertia'})
+    v = np.array([0.02, 0.0, 0.0, 0.0, 0.0, 0.0])
+    msgs = [m for m in s.drive(v, 'base_link', seconds=1.5) if any(m.velocity)]
+    assert len(msgs) > 80
+    self_motion = []
+    for m in msgs[5:]:
+        q, qd = s.used_q(m), np.array(m.velocity)
+        J = mk.jacobian_finite_difference(s.chain, q, 'base')
+        np.testing.assert_allclose(J @ qd, v, atol=1e-6)
+        Jp = np.linalg.pinv(mk.jacobian_base(s.chain, q))
+        self_motion.append(np.linalg.norm(qd - Jp @ v))
+    assert np.median(self_motion) > 1e-3          # the joints do more than the minimum-norm motion
+
+
+def test_planar_arm_with_task_mask(launch, probe):
+    s = IkSession(launch, probe, 'planar3', params={'solver': 'pinv',
+                                                    'task_mask': [True, True, False, False, False, True]},
+                  q0=[0.3, 1.5, 0.9])
+    v = np.array([-0.03, 0.02, 0.0, 0.0, 0.0, 0.1])
+    msgs = [m for m in s.drive(v, 'base_link', seconds=1.0) if any(m.velocity)]
+    assert len(msgs) > 50
+    for m in msgs[5:]:
+        q = s.used_q(m)
+        tw = mk.jacobian_finite_difference(s.chain, q) @ np.array(m.velocity)
+        np.testing.assert_allclose(tw[[0, 1, 5]], v[[0, 1, 5]], atol=1e-6)
+
+
+def test_drive_into_and_through_singularity(launch, probe):
+    # UR5e: pull the tool outward until the elbow stretches.
+    s = IkSession(launch, probe, 'ur5e', params={'singularity_slowdown_threshold': 20.0,
+                                                 'singularity_stop_threshold': 80.0})
+    q0 = np.array(Q0['ur5e'])
+    p0 = mk.forward_kinematics(s.chain, q0).tip[:3, 3]
+    outward = np.r_[p0[:2] / np.linalg.norm(p0[:2]) * 0.4, 0.0, 0, 0, 0]
+    msgs = s.drive(outward, 'base_link', seconds=4.0)
+    limits = s.chain.velocity_limits
+    seen = {st.data for st in s.status}
+    assert rr.DECELERATE_SINGULARITY in seen or rr.HALT_SINGULARITY in seen, seen
+    for m in msgs:
+        qd = np.array(m.velocity)
+        assert np.all(np.isfinite(qd)) and np.all(np.abs(qd) <= limits + 1e-9)
+    assert s.node.alive()
+
+
+def test_timeouts_give_zero_velocity_not_silence(launch, probe):
+    s = IkSession(launch, probe, 'panda')
+    s.drive([0.02, 0, 0, 0, 0, 0], 'base_link', seconds=0.5)
+    assert any(any(m.data) for m in s.cmd[-10:])
+    # stop sending twists: within command_timeout (0.1 s) + a period the output is zero, and keeps coming
+    n = len(s.cmd)
+    probe.spin_for(0.5)
+    after = s.cmd[n:]
+    assert len(after) > 30
+    assert all(not any(m.data) for m in after[-25:])
+    assert s.status[-1].data == rr.COMMAND_TIMEOUT
+    # a twist whose header stamp is stale counts as no twist
+    stale = s.twist([0.02, 0, 0, 0, 0, 0], 'base_link')
+    stale.header.stamp.sec -= 5
+    n = len(s.cmd)
+    for _ in range(30):
+        s.twist_pub.publish(stale)
+        probe.spin_for(0.01)
+    assert all(not any(m.data) for m in s.cmd[n + 3:])
+    # stale joint states: the simulated robot stops publishing
+    s.sim.proc.send_signal(signal.SIGUSR1)
+    probe.spin_for(0.3)
+    s.drive([0.02, 0, 0, 0, 0, 0], 'base_link', seconds=0.5)
+    assert all(not any(m.data) for m in s.cmd[-20:])
+    assert s.status[-1].data == rr.COMMAND_TIMEOUT
+
+
+def test_invalid_twists_zero_velocity_and_reported(launch, probe):
+    from diagnostic_msgs.msg import DiagnosticArray
+    s = IkSession(launch, probe, 'panda')
+    diags = probe.subscribe(DiagnosticArray, '/diagnostics')
+    s.drive([0.02, 0, 0, 0, 0, 0], 'base_link', seconds=0.3)
+    for bad, frame, text in [([math.nan, 0, 0, 0, 0, 0], 'base_link', 'non-finite'),
+                             ([0.02, 0, 0, 0, math.inf, 0], 'base_link', 'non-finite'),
+                             ([0.02, 0, 0, 0, 0, 0], 'moon', "frame 'moon' is not in the chain")]:
+        s.drive(bad, frame, seconds=0.4)
+        assert all(not any(m.data) for m in s.cmd[-20:])
+        assert s.status[-1].data == rr.INVALID_INPUT
+        assert probe.spin_until(lambda: any(text in st.message for a in diags for st in a.status
+                                            if st.name == NS), 3.0), text
+        s.drive([0.02, 0, 0, 0, 0, 0], 'base_link', seconds=0.3)     # recovers
+        assert any(m.data) and s.status[-1].data != rr.INVALID_INPUT if (m := s.cmd[-1]) else False
+    # NaN joint states from the robot: refused, the node keeps going
+    pub = probe.publisher(JointState, '/joint_states')
+    pub.publish(JointState(name=list(s.chain.variable_names), position=[math.nan] * 7))
+    probe.spin_for(0.2)
+    assert s.node.alive()
+
+
+def test_position_limit_stops_joint(launch, probe):
+    q0 = list(Q0['panda'])
+    q0[3] = -0.0698 - 0.02                        # joint 4 just inside its upper limit
+    s = IkSession(launch, probe, 'panda', params={'joint_limit_margin': 0.05, 'solver': 'pinv'}, q0=q0)
+    chain = s.chain
+    # find a twist that wants joint 4 to move toward its upper limit
+    J = mk.jacobian_base(chain, np.array(q0))
+    v = J @ np.eye(7)[3] * 0.2
+    msgs = s.drive(v, 'base_link', seconds=0.6)
+    assert any(st.data == rr.JOINT_LIMIT for st in s.status)
+    for m in msgs[5:]:
+        if s.used_q(m)[3] >= chain.upper_limits[3] - 0.05:
+            assert m.velocity[3] <= 0.0
+    assert max(m.position[3] for m in msgs) < chain.upper_limits[3]
+
+
+def test_unitless_commands_and_trajectory_output(launch, probe):
+    s = IkSession(launch, probe, 'ur5e', params={'command_in_type': 'unitless', 'linear_scale': 0.1,
+                                                 'solver': 'pinv', 'command_out_type': 'joint_trajectory'})
+    traj = probe.subscribe(JointTrajectory, f'{NS}/joint_trajectory')
+    v = np.array([0.5, 0, 0, 0, 0, 0])
+    msgs = [m for m in s.drive(v, 'base_link', seconds=0.6) if any(m.velocity)]
+    for m in msgs[3:]:
+        q = s.used_q(m)
+        np.testing.assert_allclose(mk.jacobian_finite_difference(s.chain, q) @ np.array(m.velocity),
+                                   [0.05, 0, 0, 0, 0, 0], atol=1e-6)
+    assert traj and len(traj[-1].points) == 1 and traj[-1].joint_names == list(s.chain.variable_names)
+
+
+def test_shutdown_sends_final_zero(launch, probe):
+    s = IkSession(launch, probe, 'ur5e')
+    s.drive([0.03, 0, 0, 0, 0, 0], 'base_link', seconds=0.4)
+    assert any(s.cmd[-1].data)
+    assert s.node.stop(signal.SIGTERM) == 0
+    probe.spin_for(0.3)
+    assert not any(s.cmd[-1].data), s.cmd[-1].data
