@@ -35,3 +35,53 @@ def test_planar3_closed_form_torques():
     F = [fx, fy, 0, 0, 0, tH]
     np.testing.assert_allclose(mk.joint_torques_static_propagation(chain, q, F), expected, atol=1e-12)
     np.testing.assert_allclose(mk.joint_torques_from_wrench(chain, q, F, 'tip'), expected, atol=1e-12)
+
+
+def test_wrench_frames_and_estimation_roundtrip():
+    from manipulator_kinematics.solvers import SolverConfig
+    from manipulator_kinematics.statics import estimate_wrench, wrench_at_control_point, wrench_in_frame
+    chain = robots.load('panda')
+    rng = np.random.default_rng(3)
+    q, tcp = rng.uniform(-1, 1, 7), np.array([0.0, 0.02, 0.1])
+    poses = mk.forward_kinematics(chain, q)
+    F_tip = rng.normal(size=6)                 # at the tip origin, tip axes
+    F_point = wrench_at_control_point(poses, F_tip, 'tip', tcp)
+    # same physical wrench, expressed in base and middle-link frames: the same torques
+    tau = mk.joint_torques_from_wrench(chain, q, F_point, 'base', tcp)
+    for frame in ('base', 'link_3', 'tip'):
+        F_frame = wrench_in_frame(poses, F_point, frame, tcp)
+        np.testing.assert_allclose(wrench_at_control_point(poses, F_frame, frame, tcp), F_point, atol=1e-12)
+        np.testing.assert_allclose(mk.joint_torques_from_wrench(chain, q, wrench_at_control_point(poses, F_frame, frame, tcp),
+                                                                'base', tcp), tau, atol=1e-12)
+    # against the independent static propagation of the tip wrench at the tip origin
+    np.testing.assert_allclose(tau, mk.joint_torques_static_propagation(chain, q, F_tip), atol=1e-12)
+    F_hat, unsensed = estimate_wrench(mk.jacobian_base(chain, q, tcp), tau, SolverConfig('pinv'), 1e-3)
+    assert unsensed.shape == (6, 0)
+    np.testing.assert_allclose(F_hat, F_point, atol=1e-10)
+
+
+def test_planar_arm_cannot_sense_out_of_plane_wrench():
+    from manipulator_kinematics.solvers import SolverConfig
+    from manipulator_kinematics.statics import estimate_wrench
+    chain = robots.load('planar3')
+    q = np.array([0.3, 0.9, -0.4])
+    J = mk.jacobian_base(chain, q)
+    F = np.array([1.0, -2.0, 5.0, 0.3, -0.2, 0.7])       # fz, nx, ny: not sensed by a planar arm
+    F_hat, unsensed = estimate_wrench(J, J.T @ F, SolverConfig('pinv'), 1e-3)
+    assert unsensed.shape == (6, 3)
+    np.testing.assert_allclose(F_hat, [1.0, -2.0, 0, 0, 0, 0.7], atol=1e-10)
+    # the unsensed directions are exactly fz, nx, ny
+    P = unsensed @ unsensed.T
+    np.testing.assert_allclose(P, np.diag([0, 0, 1, 1, 1, 0.0]), atol=1e-10)
+
+
+def test_effort_limit_actions():
+    from manipulator_kinematics.statics import apply_effort_limits
+    limits = np.array([10.0, 5.0, 1.0])
+    tau = np.array([20.0, -2.0, 0.5])
+    np.testing.assert_allclose(apply_effort_limits(tau, limits, 'clamp')[0], [10, -2, 0.5])
+    scaled, hit = apply_effort_limits(tau, limits, 'scale')
+    assert hit
+    np.testing.assert_allclose(scaled, tau * 0.5)
+    np.testing.assert_allclose(apply_effort_limits(tau, limits, 'reject')[0], 0)
+    np.testing.assert_allclose(apply_effort_limits([1, 1, 1], limits, 'reject')[0], [1, 1, 1])

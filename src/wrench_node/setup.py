@@ -1,0 +1,20 @@
+from setuptools import find_packages, setup
+
+package_name = 'wrench_node'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='manipulator_kinematics maintainers',
+    maintainer_email='maintainers@example.com',
+    description='Static forces: end-effector wrenches to joint torques through J^T (with gravity), and wrench estimation from measured efforts.',
+    license='Apache-2.0',
+    entry_points={'console_scripts': ['wrench_node = wrench_node.node:main']},
+)

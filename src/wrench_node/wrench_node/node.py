@@ -1,0 +1,180 @@
+"""wrench_node: the joint torques that make the tool exert a wrench, and the wrench estimated from
+measured joint efforts.
+
+mode=command (default): subscribes ``joint_states`` and ``~/wrench`` (WrenchStamped, the wrench the
+end effector exerts ON the environment); for every joint state publishes tau = J^T F
+(+ gravity torques when gravity_compensation) on ``~/joint_torques`` (JointState efforts) and
+``~/effort_cmd`` (Float64MultiArray, command_joints order).
+mode=estimate: from the joint states' efforts, F_hat = (J^T)^# (tau_measured - tau_g) on
+``~/estimated_wrench``; directions the arm cannot sense are reported on /diagnostics.
+"""
+import math
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from manipulator_kinematics import FrameError, forward_kinematics, jacobian_from_poses
+from manipulator_kinematics.dynamics import gravity_torques
+from manipulator_kinematics.solvers import SOLVERS, SolverConfig
+from manipulator_kinematics.statics import (apply_effort_limits, estimate_wrench,
+                                            wrench_at_control_point, wrench_in_frame)
+from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
+from manipulator_node_common.joint_state_input import JointStateInput
+from manipulator_node_common.node_main import main_for
+from manipulator_node_common.parameters import ParameterSet, vector_check
+from manipulator_node_common.robot_model import ModelUnavailable, RobotModelSource, declare_model_parameters
+
+AXES = ('fx', 'fy', 'fz', 'nx', 'ny', 'nz')
+
+
+class WrenchNode(Node):
+    NODE_NAME = 'wrench_node'
+
+    def __init__(self):
+        super().__init__(self.NODE_NAME)
+        p = self.params = ParameterSet(self)
+        declare_model_parameters(p)
+        p.declare('mode', 'command', 'command: wrench -> joint torques; estimate: measured efforts -> wrench.',
+                  choices=('command', 'estimate'), read_only=True)
+        p.declare('wrench_frame', 'tip', "Frame of a wrench whose header.frame_id is empty: 'base', 'tip' "
+                  'or a chain link; the wrench acts at that frame origin.')
+        p.declare('estimate_frame', 'tip', 'Frame the estimated wrench is expressed in and acts at (origin).')
+        p.declare('gravity_compensation', False, 'command: add the gravity torques tau_g(q); estimate: '
+                  'subtract them from the measured efforts.')
+        p.declare('gravity', [0.0, 0.0, -9.81], 'Gravity (m/s^2) in base_link axes.', check=vector_check(3))
+        p.declare('effort_limit_action', 'clamp', 'Above a URDF effort limit: clamp each joint, scale the '
+                  'whole vector uniformly, or reject (publish zero torques).', choices=('clamp', 'scale', 'reject'))
+        p.declare('wrench_timeout', 0.5, 'Seconds (node clock) after which the last wrench is dropped '
+                  '(zero external wrench, gravity only when enabled).', low=1e-3)
+        p.declare('command_joints', [''], 'Joint order of ~/effort_cmd; [""]: chain order.', read_only=True)
+        p.declare('solver', 'adaptive_dls', 'estimate: inverse of J^T (as in ik_rate_node).', choices=SOLVERS)
+        p.declare('singularity_epsilon', 0.04, 'estimate: sigma_min below which damping starts; directions '
+                  'with a smaller singular value are reported as not sensed.', low=1e-9)
+        p.declare('lambda_max', 0.1, 'estimate: damping at sigma_min = 0.', low=0.0)
+        qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        self.mode = p['mode']
+        if self.mode == 'command':
+            self.pub_torques = self.create_publisher(JointState, '~/joint_torques', qos)
+            self.pub_effort = self.create_publisher(Float64MultiArray, '~/effort_cmd', qos)
+            self.create_subscription(WrenchStamped, '~/wrench', self._on_wrench, qos)
+        else:
+            self.pub_estimate = self.create_publisher(WrenchStamped, '~/estimated_wrench', qos)
+        self.reporter = ProblemReporter(self)
+        self.reporter.set_status(ERROR, 'no robot model yet')
+        self.chain = None
+        self._wrench = None      # (frame, 6-vector, receipt time)
+        self.joint_input = JointStateInput(self, self.reporter, self._on_joint_state)
+        self.model = RobotModelSource(self, p, self.reporter, self._on_model)
+
+    def _on_model(self, chain):
+        order = [n for n in self.params['command_joints'] if n]
+        problem = None
+        if order and sorted(order) != sorted(chain.variable_names):
+            problem = (f"parameter 'command_joints' {order} must list exactly the chain joints "
+                       f"{list(chain.variable_names)}")
+        for name in ('wrench_frame', 'estimate_frame'):
+            try:
+                chain.resolve_frame(self.params[name])
+            except FrameError as e:
+                problem = f"parameter '{name}': {e}"
+        if problem:
+            if self.chain is None and (self.params['robot_description'] or self.params['urdf_path']):
+                raise ModelUnavailable(problem)
+            self.reporter.problem('invalid_model', problem)
+            return
+        self.chain = chain
+        self.tcp = np.array(self.params['tcp_offset'], dtype=float)
+        self.order = order or list(chain.variable_names)
+        self.index = [chain.variable_names.index(n) for n in self.order]
+        self._wrench = None
+        self.joint_input.set_chain(chain)
+        self.reporter.set_status(OK, 'model loaded, waiting for joint states')
+
+    def _on_wrench(self, msg):
+        w = [msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z,
+             msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z]
+        if not all(math.isfinite(x) for x in w):
+            self._wrench = None
+            self.reporter.problem('non_finite_wrench', f'wrench has a non-finite component {w}; '
+                                  'using zero external wrench')
+            return
+        frame = msg.header.frame_id or self.params['wrench_frame']
+        if self.chain is not None:
+            try:
+                self.chain.resolve_frame(frame)
+            except FrameError as e:
+                self._wrench = None
+                self.reporter.problem('unknown_frame', f'wrench rejected, using zero external wrench: {e}')
+                return
+        self._wrench = (frame, np.array(w), self.get_clock().now())
+
+    def _on_joint_state(self, msg, merger):
+        chain = self.chain
+        q = merger.positions.copy()
+        poses = forward_kinematics(chain, q)
+        J = jacobian_from_poses(poses, 'base', self.tcp)
+        g = self.params['gravity']
+        tau_g = gravity_torques(chain, q, g) if self.params['gravity_compensation'] else np.zeros(chain.dof)
+        if self.mode == 'command':
+            self._command(msg, poses, J, tau_g)
+        else:
+            self._estimate(msg, merger, poses, J, tau_g)
+
+    def _command(self, msg, poses, J, tau_g):
+        wrench = self._wrench
+        note = 'ok'
+        if wrench is not None and (self.get_clock().now() - wrench[2]).nanoseconds * 1e-9 > self.params['wrench_timeout']:
+            wrench = self._wrench = None
+            note = 'wrench timed out: zero external wrench'
+        if wrench is None:
+            tau = tau_g.copy()
+            note = note if note != 'ok' else 'no wrench: zero external wrench'
+        else:
+            F = wrench_at_control_point(poses, wrench[1], wrench[0], self.tcp)
+            tau = J.T @ F + tau_g
+        if not np.all(np.isfinite(tau)):
+            self.reporter.problem('non_finite', f'torques are not finite for q = {poses.origins.tolist()}')
+            return
+        tau, limited = apply_effort_limits(tau, self.chain.effort_limits, self.params['effort_limit_action'])
+        if limited:
+            self.reporter.problem('effort_limit', f"effort limits reached: {self.params['effort_limit_action']}",
+                                  level=WARN)
+        out = JointState(name=list(self.order), effort=[float(tau[i]) for i in self.index])
+        out.header.stamp = msg.header.stamp
+        self.pub_torques.publish(out)
+        self.pub_effort.publish(Float64MultiArray(data=out.effort))
+        self.reporter.set_status(OK, note, {'torques': ' '.join(f'{x:.4g}' for x in out.effort)})
+
+    def _estimate(self, msg, merger, poses, J, tau_g):
+        if not merger.has_efforts():
+            missing = [n for n, e in zip(merger.names, merger.efforts) if not math.isfinite(e)]
+            self.reporter.problem('missing_efforts', f'estimate mode needs efforts; none for {missing}')
+            return
+        p = self.params
+        config = SolverConfig(p['solver'], epsilon=p['singularity_epsilon'], lambda_max=p['lambda_max'])
+        F, unsensed = estimate_wrench(J, merger.efforts - tau_g, config, p['singularity_epsilon'])
+        frame = p['estimate_frame']
+        W = wrench_in_frame(poses, F, frame, self.tcp)
+        out = WrenchStamped()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = {'base': self.chain.base_link, 'tip': self.chain.tip_link}.get(frame, frame)
+        (out.wrench.force.x, out.wrench.force.y, out.wrench.force.z,
+         out.wrench.torque.x, out.wrench.torque.y, out.wrench.torque.z) = (float(x) for x in W)
+        self.pub_estimate.publish(out)
+        values = {'estimate': ' '.join(f'{x:.4g}' for x in W), 'unsensed_directions': str(unsensed.shape[1])}
+        if unsensed.shape[1]:
+            R = poses.frame(frame)[:3, :3]
+            dirs = [np.concatenate((R.T @ u[:3], R.T @ u[3:])) for u in unsensed.T]
+            text = '; '.join('[' + ' '.join(f'{a}={x:+.3f}' for a, x in zip(AXES, d) if abs(x) > 1e-3) + ']'
+                             for d in dirs)
+            self.reporter.set_status(WARN, f'{len(dirs)} wrench direction(s) cannot be sensed here '
+                                     f'({out.header.frame_id} axes): {text}', values)
+        else:
+            self.reporter.set_status(OK, 'ok', values)
+
+
+main = main_for(WrenchNode)
