@@ -30,38 +30,5 @@ for _p in [str(p) for p in _prefixes] + [sys.prefix]:
 os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(filter(None, _ament))
 sys.path.insert(0, str(ROOT / 'test'))
 
-import pytest  # noqa: E402
-
-
-@pytest.fixture(scope='session')
-def ros():
-    """rclpy initialised once for the test process (after the DDS environment above is set)."""
-    import rclpy
-    rclpy.init()
-    yield rclpy
-    rclpy.shutdown()
-
-
-@pytest.fixture
-def probe(ros):
-    from ros_harness import Probe
-    p = Probe(f'probe_{os.getpid()}')
-    yield p
-    p.destroy()
-
-
-@pytest.fixture
-def launch():
-    """launch(package, params=..., remaps=...) -> a running NodeProcess, stopped after the test."""
-    from ros_harness import NodeProcess
-    started = []
-
-    def _launch(package, **kwargs):
-        node = NodeProcess(package, **kwargs)
-        started.append(node)
-        node.check_dds_confinement()
-        return node
-
-    yield _launch
-    for node in started:
-        node.stop()
+# The fixtures users get from the bag tools' pytest plugin: ros, probe, launch, bag_replay.
+from manipulator_bag_tools.pytest_plugin import bag_replay, launch, probe, ros  # noqa: E402,F401

@@ -1,0 +1,131 @@
+"""bag_play: publish the messages of an MCAP bag on their topics, keeping the recorded timing.
+
+    bag_play BAG [--rate 1.0 | --fast] [--topics /a /b] [--remap /a:=/b ...]
+             [--wait-for-subscribers N] [--linger SECONDS]
+
+Messages are published as the recorded CDR bytes (no decode/encode), with the recorded QoS
+(reliability, durability: a transient_local robot_description stays latched while the player
+lingers). ``--fast`` publishes back to back on KEEP_ALL reliable publishers, so delivery is paced
+by the subscribers. Topics whose message package is not installed are skipped with a warning.
+"""
+import argparse
+import signal
+import sys
+import time
+
+import rclpy
+from rclpy.qos import HistoryPolicy
+
+from .bagfile import message_class, qos_from_yaml, read_messages, read_topics
+from .dds import confine_dds
+
+
+def parse_remaps(items):
+    out = {}
+    for item in items or ():
+        src, sep, dst = item.partition(':=')
+        if not sep or not src or not dst:
+            raise ValueError(f"remap '{item}' is not FROM:=TO")
+        out[src] = dst
+    return out
+
+
+class BagPlayer:
+    def __init__(self, node, bag, topics=None, remap=None, fast=False):
+        self.node = node
+        self.bag = bag
+        self.remap = remap or {}
+        self.fast = fast
+        available = read_topics(bag)
+        wanted = set(topics) if topics else set(available)
+        unknown = wanted - set(available)
+        if unknown:
+            raise ValueError(f'topics {sorted(unknown)} are not in the bag; it has {sorted(available)}')
+        self.publishers = {}
+        for name in sorted(wanted):
+            topic = available[name]
+            try:
+                cls = message_class(topic.type)
+            except (ImportError, AttributeError):
+                node.get_logger().warning(f"skipping '{name}': message type '{topic.type}' is not installed")
+                continue
+            qos = qos_from_yaml(topic.qos_yaml)
+            if fast:
+                qos.history = HistoryPolicy.KEEP_ALL
+            self.publishers[name] = node.create_publisher(cls, self.remap.get(name, name), qos)
+        self.published = {name: 0 for name in self.publishers}
+
+    def wait_for_subscribers(self, count, timeout, topics=None):
+        end = time.monotonic() + timeout
+        pubs = [p for name, p in self.publishers.items() if not topics or name in topics]
+        while time.monotonic() < end:
+            if all(p.get_subscription_count() >= count for p in pubs):
+                return True
+            time.sleep(0.02)
+        return False
+
+    def play(self, rate=1.0, stop=lambda: False):
+        """Publish everything; returns {topic: count}."""
+        t0_bag = None
+        t0_wall = time.monotonic()
+        for msg in read_messages(self.bag, topics=list(self.publishers)):
+            if stop():
+                break
+            if t0_bag is None:
+                t0_bag = msg.log_time
+            if not self.fast:
+                due = t0_wall + (msg.log_time - t0_bag) * 1e-9 / rate
+                delay = due - time.monotonic()
+                if delay > 0.0005:
+                    time.sleep(delay - 0.0003)
+                while time.monotonic() < due:
+                    pass
+            self.publishers[msg.topic].publish(msg.data)
+            self.published[msg.topic] += 1
+        return dict(self.published)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog='bag_play', description=__doc__.split('\n')[0])
+    ap.add_argument('bag', help='a .mcap file or a rosbag2 bag directory')
+    ap.add_argument('--rate', type=float, default=1.0, help='playback speed factor')
+    ap.add_argument('--fast', action='store_true', help='as fast as the subscribers take the messages')
+    ap.add_argument('--topics', nargs='*', help='play only these topics')
+    ap.add_argument('--remap', nargs='*', default=[], help='FROM:=TO topic remaps')
+    ap.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                    help='start once every topic has N subscribers')
+    ap.add_argument('--wait-topics', nargs='*', help='with --wait-for-subscribers: only these topics')
+    ap.add_argument('--wait-timeout', type=float, default=15.0)
+    ap.add_argument('--confine-dds', action='store_true', help='use the shared-memory-only DDS profile')
+    ap.add_argument('--linger', type=float, default=0.5, help='seconds to stay up after the last message')
+    args, _ros = ap.parse_known_args(argv)
+    if args.rate <= 0:
+        ap.error('--rate must be > 0')
+    if args.confine_dds:
+        confine_dds()
+    rclpy.init(args=_ros, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = {'now': False}
+    signal.signal(signal.SIGINT, lambda *a: stop.update(now=True))
+    signal.signal(signal.SIGTERM, lambda *a: stop.update(now=True))
+    node = rclpy.create_node('bag_player')
+    try:
+        player = BagPlayer(node, args.bag, args.topics, parse_remaps(args.remap), args.fast)
+        if args.wait_for_subscribers and not player.wait_for_subscribers(args.wait_for_subscribers, args.wait_timeout,
+                                                                    args.wait_topics):
+            node.get_logger().warning('not every topic has its subscribers; playing anyway')
+        counts = player.play(args.rate, lambda: stop['now'])
+        end = time.monotonic() + args.linger
+        while time.monotonic() < end and not stop['now']:
+            time.sleep(0.02)
+        print('played ' + ', '.join(f'{t}: {n}' for t, n in sorted(counts.items())), flush=True)
+        return 0
+    except (ValueError, FileNotFoundError) as e:
+        node.get_logger().error(str(e))
+        return 2
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

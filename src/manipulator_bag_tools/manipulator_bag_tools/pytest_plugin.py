@@ -1,0 +1,118 @@
+"""pytest plugin for bag-replay tests of ROS 2 nodes, over shared-memory DDS only.
+
+Use it from a conftest.py:
+
+    pytest_plugins = ['manipulator_bag_tools.pytest_plugin']
+
+and in a test:
+
+    def test_my_arm(bag_replay):
+        result = bag_replay('my_bag/', nodes=[('jacobian_node', {'urdf_path': 'arm.urdf'})],
+                            outputs=['/jacobian_node/jacobian'])
+        for t_ns, msg in result['/jacobian_node/jacobian']:
+            ...
+
+Importing the plugin confines DDS (manipulator_bag_tools.dds.confine_dds) before rclpy starts,
+so the test process and every node it launches talk over shared memory only.
+
+Fixtures: ``ros`` (rclpy initialised, session), ``probe`` (a test-side node, see
+launching.Probe), ``launch`` (start a node process, stopped after the test) and ``bag_replay``.
+"""
+import os
+import tempfile
+
+import pytest
+
+from .dds import confine_dds
+
+confine_dds()
+
+
+@pytest.fixture(scope='session')
+def ros():
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def probe(ros):
+    from .launching import Probe
+    p = Probe(f'probe_{os.getpid()}')
+    yield p
+    p.destroy()
+
+
+@pytest.fixture
+def launch():
+    """launch(package, params={...}, remaps={...}, command=[...]) -> a running NodeProcess whose
+    DDS confinement has been checked; every one is stopped (SIGINT) after the test."""
+    from .launching import NodeProcess
+    started = []
+
+    def _launch(package, **kwargs):
+        node = NodeProcess(package, **kwargs)
+        started.append(node)
+        node.check_dds_confinement()
+        return node
+
+    yield _launch
+    for node in reversed(started):
+        node.stop()
+
+
+class ReplayResult(dict):
+    """{output topic: [(receive time ns, message), ...]} plus the processes and the recorded bag."""
+    nodes = ()
+    player = None
+    recorder = None
+    bag = None
+
+
+@pytest.fixture
+def bag_replay(launch, probe):
+    """replay(bag, nodes, outputs, rate=1.0, fast=False, topics=None, remap=None, settle=1.0)
+
+    Starts each (package, params) in ``nodes``, a recorder of ``outputs`` and then the player of
+    ``bag`` (waiting until the nodes subscribe to ``wait_topics``, default /joint_states), and
+    returns the recorded outputs decoded, once the player is done and ``settle`` seconds passed."""
+    import sys
+    from rclpy.serialization import deserialize_message
+
+    from .bagfile import message_class, read_messages, read_topics
+
+    def replay(bag, nodes, outputs, rate=1.0, fast=False, topics=None, remap=None, settle=1.0,
+               wait_topics=('/joint_states',), timeout=120.0):
+        procs = [launch(pkg, params=params) for pkg, params in nodes]
+        out_dir = os.path.join(tempfile.mkdtemp(prefix='replay-'), 'outputs')
+        recorder = launch('bag_record', command=[sys.executable, '-m', 'manipulator_bag_tools.recorder',
+                                                 '-o', out_dir, *outputs], ros_args=False)
+        ok = probe.spin_until(lambda: all(any(i.node_name == 'bag_recorder' for i in
+                                              probe.node.get_subscriptions_info_by_topic(t)) for t in outputs), 30.0)
+        assert ok, f'the recorder did not subscribe to {outputs}:\n{recorder.output()}\n' + \
+            '\n'.join(p.output() for p in procs)
+        args = [sys.executable, '-m', 'manipulator_bag_tools.player', bag, '--rate', repr(rate),
+                '--wait-for-subscribers', '1', '--wait-topics', *wait_topics, '--linger', '0.5']
+        if fast:
+            args.append('--fast')
+        if topics:
+            args += ['--topics', *topics]
+        if remap:
+            args += ['--remap', *[f'{a}:={b}' for a, b in remap.items()]]
+        player = launch('bag_play', command=args, ros_args=False)
+        player.wait(timeout)
+        assert player.returncode == 0, player.output()
+        probe.spin_for(settle)
+        recorder.stop()
+        assert recorder.returncode == 0, recorder.output()
+        result = ReplayResult()
+        types = {name: message_class(t.type) for name, t in read_topics(out_dir).items()}
+        for topic in outputs:
+            result[topic] = []
+        for m in read_messages(out_dir):
+            result[m.topic].append((m.log_time, deserialize_message(m.data, types[m.topic])))
+        result.nodes, result.player, result.recorder, result.bag = procs, player, recorder, out_dir
+        return result
+
+    return replay

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>manipulator_bag_tools</name>
+  <version>0.1.0</version>
+  <description>MCAP bag player and recorder (rosbag2 layout) on the mcap libraries and rclpy, a pytest
+    plugin for bag-replay tests of the manipulator nodes, and an offline singularity report.</description>
+  <maintainer email="maintainers@example.com">manipulator_kinematics maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>manipulator_kinematics</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- mcap and mcap-ros2-support have no rosdep keys; install them with pip (see README). -->
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,52 @@
+rosbag2_bagfile_information:
+  version: 9
+  storage_identifier: mcap
+  duration:
+    nanoseconds: 2998000000
+  starting_time:
+    nanoseconds_since_epoch: 1700000000000000000
+  message_count: 2100
+  topics_with_message_count:
+  - topic_metadata:
+      name: /ik_rate_node/twist_cmd
+      type: geometry_msgs/msg/TwistStamped
+      serialization_format: cdr
+      offered_qos_profiles: "- history: 1\n  depth: 100\n  reliability: 1\n  durability:\
+        \ 2\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec:\
+        \ 0\n  liveliness: 0\n  liveliness_lease_duration:\n    sec: 0\n    nsec:\
+        \ 0\n  avoid_ros_namespace_conventions: false"
+      type_description_hash: ''
+    message_count: 300
+  - topic_metadata:
+      name: /joint_states
+      type: sensor_msgs/msg/JointState
+      serialization_format: cdr
+      offered_qos_profiles: "- history: 1\n  depth: 100\n  reliability: 1\n  durability:\
+        \ 2\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec:\
+        \ 0\n  liveliness: 0\n  liveliness_lease_duration:\n    sec: 0\n    nsec:\
+        \ 0\n  avoid_ros_namespace_conventions: false"
+      type_description_hash: ''
+    message_count: 1500
+  - topic_metadata:
+      name: /wrench_node/wrench
+      type: geometry_msgs/msg/WrenchStamped
+      serialization_format: cdr
+      offered_qos_profiles: "- history: 1\n  depth: 100\n  reliability: 1\n  durability:\
+        \ 2\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec:\
+        \ 0\n  liveliness: 0\n  liveliness_lease_duration:\n    sec: 0\n    nsec:\
+        \ 0\n  avoid_ros_namespace_conventions: false"
+      type_description_hash: ''
+    message_count: 300
+  compression_format: ''
+  compression_mode: ''
+  relative_file_paths:
+  - ur5e_500hz_0.mcap
+  files:
+  - path: ur5e_500hz_0.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1700000000000000000
+    duration:
+      nanoseconds: 2998000000
+    message_count: 2100
+  custom_data: {}
+  ros_distro: jazzy
