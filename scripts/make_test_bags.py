@@ -66,11 +66,13 @@ def joint_state(names, q, qd, t_ns, extra=True, order=None):
 
 
 def twist(v, frame, t_ns):
+    # Header stamp left zero: ik_rate_node then times commands out by receipt time only (a
+    # replayed bag's stamps are in the past and would be stale).
     m = TwistStamped()
     m.header.frame_id = frame
     (m.twist.linear.x, m.twist.linear.y, m.twist.linear.z,
      m.twist.angular.x, m.twist.angular.y, m.twist.angular.z) = map(float, v)
-    return stamp(m, t_ns)
+    return m
 
 
 def wrench(w, frame, t_ns):

@@ -56,10 +56,16 @@ class BagPlayer:
         self.published = {name: 0 for name in self.publishers}
 
     def wait_for_subscribers(self, count, timeout, topics=None):
+        """Wait until each publisher has ``count`` matched subscribers; ``topics`` limits it to
+        some topics, each optionally as 'TOPIC=N' with its own count."""
+        wanted = {}
+        for item in topics or self.publishers:
+            name, _, n = item.partition('=')
+            wanted[name] = int(n) if n else count
+        pubs = [(p, wanted[name]) for name, p in self.publishers.items() if name in wanted]
         end = time.monotonic() + timeout
-        pubs = [p for name, p in self.publishers.items() if not topics or name in topics]
         while time.monotonic() < end:
-            if all(p.get_subscription_count() >= count for p in pubs):
+            if all(p.get_subscription_count() >= n for p, n in pubs):
                 return True
             time.sleep(0.02)
         return False
@@ -94,7 +100,8 @@ def main(argv=None):
     ap.add_argument('--remap', nargs='*', default=[], help='FROM:=TO topic remaps')
     ap.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                     help='start once every topic has N subscribers')
-    ap.add_argument('--wait-topics', nargs='*', help='with --wait-for-subscribers: only these topics')
+    ap.add_argument('--wait-topics', nargs='*', help="with --wait-for-subscribers: only these topics "
+                    "('TOPIC' or 'TOPIC=N' with its own count)")
     ap.add_argument('--wait-timeout', type=float, default=15.0)
     ap.add_argument('--confine-dds', action='store_true', help='use the shared-memory-only DDS profile')
     ap.add_argument('--linger', type=float, default=0.5, help='seconds to stay up after the last message')

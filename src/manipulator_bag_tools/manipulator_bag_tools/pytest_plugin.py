@@ -75,7 +75,8 @@ def bag_replay(launch, probe):
     """replay(bag, nodes, outputs, rate=1.0, fast=False, topics=None, remap=None, settle=1.0)
 
     Starts each (package, params) in ``nodes``, a recorder of ``outputs`` and then the player of
-    ``bag`` (waiting until the nodes subscribe to ``wait_topics``, default /joint_states), and
+    ``bag`` (waiting until ``wait_topics``, {topic: subscriber count}, default
+    {'/joint_states': len(nodes)}, have their subscribers matched), and
     returns the recorded outputs decoded, once the player is done and ``settle`` seconds passed."""
     import sys
     from rclpy.serialization import deserialize_message
@@ -83,17 +84,19 @@ def bag_replay(launch, probe):
     from .bagfile import message_class, read_messages, read_topics
 
     def replay(bag, nodes, outputs, rate=1.0, fast=False, topics=None, remap=None, settle=1.0,
-               wait_topics=('/joint_states',), timeout=120.0):
+               wait_topics=None, timeout=120.0):
         procs = [launch(pkg, params=params) for pkg, params in nodes]
         out_dir = os.path.join(tempfile.mkdtemp(prefix='replay-'), 'outputs')
         recorder = launch('bag_record', command=[sys.executable, '-m', 'manipulator_bag_tools.recorder',
                                                  '-o', out_dir, *outputs], ros_args=False)
-        ok = probe.spin_until(lambda: all(any(i.node_name == 'bag_recorder' for i in
-                                              probe.node.get_subscriptions_info_by_topic(t)) for t in outputs), 30.0)
+        ok = probe.spin_until(lambda: all(f'matched {t}\n' in recorder.output() for t in outputs), 30.0)
         assert ok, f'the recorder did not subscribe to {outputs}:\n{recorder.output()}\n' + \
             '\n'.join(p.output() for p in procs)
+        if wait_topics is None:
+            wait_topics = {'/joint_states': len(nodes)}
         args = [sys.executable, '-m', 'manipulator_bag_tools.player', bag, '--rate', repr(rate),
-                '--wait-for-subscribers', '1', '--wait-topics', *wait_topics, '--linger', '0.5']
+                '--wait-for-subscribers', '1', '--wait-topics', *[f'{t}={n}' for t, n in wait_topics.items()],
+                '--linger', '0.5']
         if fast:
             args.append('--fast')
         if topics:

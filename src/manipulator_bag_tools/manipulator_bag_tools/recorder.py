@@ -26,6 +26,7 @@ class BagRecorder:
         self.wanted = list(topics)
         self.depth = depth
         self.subs = {}
+        self.matched = set()
         self.count = 0
 
     def poll_graph(self):
@@ -49,6 +50,12 @@ class BagRecorder:
             self.writer.add_topic(Topic(name, type_name, qos_to_yaml([i.qos_profile for i in infos]), type_hash))
             self.subs[name] = self.node.create_subscription(
                 cls, name, lambda data, name=name: self._on_message(name, data), qos, raw=True)
+
+    def newly_matched(self):
+        """Topics whose subscription has just matched a publisher (DDS-level, not just the graph)."""
+        new = [n for n, sub in self.subs.items() if n not in self.matched and sub.get_publisher_count() > 0]
+        self.matched.update(new)
+        return new
 
     def _on_message(self, name, data):
         now = self.node.get_clock().now().nanoseconds
@@ -85,6 +92,8 @@ def main(argv=None):
         while not stop['now']:
             if time.monotonic() - last_poll > 0.1:
                 recorder.poll_graph()
+                for name in recorder.newly_matched():
+                    print(f'matched {name}', flush=True)
                 last_poll = time.monotonic()
             rclpy.spin_once(node, timeout_sec=0.02)
             if args.duration and time.monotonic() - start >= args.duration:
