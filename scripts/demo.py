@@ -1,43 +1,105 @@
 #!/usr/bin/env python3
-"""make demo: the core library on a shipped arm, printed (no ROS needed for this part)."""
-import math
+"""make demo: the three nodes on the UR5e, fed the bundled bag, outputs recorded and summarised.
+
+Starts jacobian_node, ik_rate_node and wrench_node (each its own process, DDS over shared memory
+only), a recorder of their outputs, then replays test/bags/demo (8 s of joint states at 500 Hz
+sweeping the wrist through its singularity, with twist commands and wrenches). Prints a summary
+and writes out/demo/report.png and report.csv. Leaves no process running.
+"""
+import collections
+import os
+import pathlib
+import sys
 import time
 
 import numpy as np
+from rclpy.serialization import deserialize_message
 
-import manipulator_kinematics as mk
-from manipulator_kinematics import robots
+from manipulator_bag_tools import bagfile, report
+from manipulator_bag_tools.dds import confine_dds
+from manipulator_bag_tools.launching import NodeProcess
+from manipulator_kinematics import chain_from_urdf, robots
+from manipulator_kinematics import resolved_rate as rr
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BAG = ROOT / 'test' / 'bags' / 'demo'
+OUT = ROOT / 'out' / 'demo'
+OUTPUTS = ['/jacobian_node/manipulability', '/jacobian_node/pose', '/ik_rate_node/joint_command',
+           '/ik_rate_node/status', '/wrench_node/joint_torques']
 
 
 def main():
-    chain = robots.load('panda')
-    print(f'{chain}')
-    q = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8])
-    poses = mk.forward_kinematics(chain, q)
-    J = mk.jacobian_base(chain, q)
-    report = mk.singularity_report(J)
-    np.set_printoptions(precision=4, suppress=True, linewidth=120)
-    print('q =', q)
-    print('tip position in base_link (m):', poses.tip[:3, 3])
-    print('Jacobian, base_link axes at the flange (rows vx vy vz wx wy wz):')
-    print(J)
-    print('singular values:', report.singular_values)
-    print(f'manipulability w = {report.manipulability:.5g}, condition number = '
-          f'{report.condition_number:.5g}, rank = {report.rank}')
-    # Sweep joint 4 towards the stretched-out (elbow) singularity and watch w fall.
-    print('joint 4 sweep towards the stretched elbow:')
-    for q4 in np.linspace(-2.0, -0.07, 6):
-        q[3] = q4
-        r = mk.singularity_report(mk.jacobian_base(chain, q))
-        print(f'  q4 = {q4:+.3f} rad  w = {r.manipulability:.5f}  cond = {r.condition_number:9.2f}')
-    Q = np.random.default_rng(0).uniform(-1, 1, (100000, 7))
-    t = time.perf_counter()
-    w = mk.manipulability_batch(mk.jacobian_batch(chain, Q))
-    dt = time.perf_counter() - t
-    print(f'batch: 100000 random configurations in {dt:.2f} s; min w = {w.min():.3g}, '
-          f'median w = {np.median(w):.3g}')
-    assert math.isfinite(w.min())
+    confine_dds()
+    t_start = time.monotonic()
+    urdf = robots.urdf_path('ur5e')
+    chain = chain_from_urdf(urdf)
+    OUT.mkdir(parents=True, exist_ok=True)
+    rec_dir = OUT / 'outputs'
+    if rec_dir.exists():
+        import shutil
+        shutil.rmtree(rec_dir)
+    procs = []
+    try:
+        for pkg, params in (('jacobian_node', {'urdf_path': urdf}),
+                            ('ik_rate_node', {'urdf_path': urdf, 'rate': 100.0}),
+                            ('wrench_node', {'urdf_path': urdf})):
+            procs.append(NodeProcess(pkg, params=params))
+        recorder = NodeProcess('bag_record', command=[sys.executable, '-m', 'manipulator_bag_tools.recorder',
+                                                      '-o', str(rec_dir), *OUTPUTS], ros_args=False)
+        procs.append(recorder)
+        for p in procs:
+            p.check_dds_confinement()
+        end = time.monotonic() + 30
+        while not all(f'matched {t}\n' in recorder.output() for t in OUTPUTS):
+            if time.monotonic() > end:
+                raise SystemExit('the nodes did not come up:\n' + '\n'.join(p.output() for p in procs))
+            time.sleep(0.05)
+        print(f'nodes up in {time.monotonic() - t_start:.1f} s; replaying {BAG.relative_to(ROOT)} (8 s)')
+        player = NodeProcess('bag_play', command=[
+            sys.executable, '-m', 'manipulator_bag_tools.player', str(BAG), '--wait-for-subscribers', '1',
+            '--wait-topics', '/joint_states=3', '/ik_rate_node/twist_cmd=1', '/wrench_node/wrench=1'],
+            ros_args=False)
+        procs.append(player)
+        player.wait(60)
+        time.sleep(0.5)
+        recorder.stop()
+    finally:
+        for p in reversed(procs):
+            p.stop()
+    codes = {p.package: p.returncode for p in procs}
+    inputs = collections.Counter(m.topic for m in bagfile.read_messages(str(BAG)))
+    outputs = collections.Counter(m.topic for m in bagfile.read_messages(str(rec_dir)))
+    types = {n: bagfile.message_class(t.type) for n, t in bagfile.read_topics(str(rec_dir)).items()}
+
+    def decoded(topic):
+        return [deserialize_message(m.data, types[topic]) for m in bagfile.read_messages(str(rec_dir), [topic])]
+
+    w = np.array([m.data for m in decoded('/jacobian_node/manipulability')])
+    cmds = np.array([m.velocity for m in decoded('/ik_rate_node/joint_command') if len(m.velocity)])
+    status = collections.Counter(rr.STATUS_NAMES[m.data] for m in decoded('/ik_rate_node/status'))
+    torques = np.array([m.effort for m in decoded('/wrench_node/joint_torques')])
+    print('\nmessages in : ' + ', '.join(f'{t} {n}' for t, n in sorted(inputs.items())))
+    print('messages out: ' + ', '.join(f'{t} {n}' for t, n in sorted(outputs.items())))
+    print(f'min manipulability: {w.min():.4g} (max {w.max():.4g})')
+    ratio = np.abs(cmds) / chain.velocity_limits
+    print(f'max joint velocity command: {np.abs(cmds).max():.4g} rad/s '
+          f'({ratio.max() * 100:.1f}% of its limit)')
+    print('ik_rate_node status counts: ' + ', '.join(f'{k} {v}' for k, v in status.most_common()))
+    print(f'max |joint torque| from wrench_node: {np.abs(torques).max():.4g} Nm')
+    result = report.analyse(str(BAG), chain)
+    png, csv_path = report.write_report(result, chain, str(OUT), report.command_series(str(rec_dir), chain),
+                                        'demo bag: UR5e wrist sweep')
+    print(f"near-singular intervals (condition number > 100): "
+          f"{', '.join(f'{a:.2f}-{b:.2f} s' for a, b in result['near_singular']) or 'none'}")
+    print(f'report: {os.path.relpath(png, ROOT)}, {os.path.relpath(csv_path, ROOT)}')
+    print(f'exit codes: {codes}; done in {time.monotonic() - t_start:.1f} s')
+    bad = {k: v for k, v in codes.items() if v not in (0,)}
+    if bad or outputs['/jacobian_node/pose'] != inputs['/joint_states']:
+        print(f'demo FAILED: exit codes {bad}, poses {outputs["/jacobian_node/pose"]} for '
+              f'{inputs["/joint_states"]} joint states')
+        return 1
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -1,0 +1,161 @@
+"""bag_report: singularity report of a bag's joint states, computed offline with the batch core.
+
+    bag_report BAG --urdf ARM.urdf [--outputs OUTPUT_BAG] [-o OUT_DIR] [--tip-link L]
+               [--cond-threshold 100] [--joint-states /joint_states]
+
+Writes OUT_DIR/report.png (manipulability, condition number and singular values over time with
+the near-singular intervals shaded; joint velocities as a fraction of their limits, from the
+joint states or, with --outputs, from ik_rate_node's ~/joint_command) and OUT_DIR/report.csv.
+"""
+import argparse
+import csv
+import os
+import sys
+
+import numpy as np
+from rclpy.serialization import deserialize_message
+
+from manipulator_kinematics import JointStateMerger, chain_from_urdf
+from manipulator_kinematics.batch import jacobian_batch, singular_values_batch
+
+from .bagfile import message_class, read_messages, read_topics
+
+
+def joint_series(bag, chain, topic='/joint_states'):
+    """(t seconds from the first message, Q, Qd) of the accepted joint states, by header stamp."""
+    JointState = message_class('sensor_msgs/msg/JointState')
+    merger = JointStateMerger(chain.variable_names)
+    t, Q, Qd = [], [], []
+    for m in read_messages(bag, topics=[topic]):
+        msg = deserialize_message(m.data, JointState)
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if merger.update(msg.name, msg.position, msg.velocity, msg.effort, stamp) is None \
+                and merger.complete and merger.last_update_touched_chain:
+            t.append(stamp or m.log_time * 1e-9)
+            Q.append(merger.positions.copy())
+            Qd.append(merger.velocities.copy())
+    t = np.array(t)
+    return (t - t[0] if len(t) else t), np.array(Q), np.array(Qd)
+
+
+def intervals(mask, t):
+    """[(start, end)] of the runs where mask is true."""
+    out, start = [], None
+    for i, flag in enumerate(mask):
+        if flag and start is None:
+            start = t[i]
+        if not flag and start is not None:
+            out.append((start, t[i]))
+            start = None
+    if start is not None:
+        out.append((start, t[-1]))
+    return out
+
+
+def analyse(bag, chain, topic='/joint_states', cond_threshold=100.0):
+    t, Q, Qd = joint_series(bag, chain, topic)
+    if len(t) == 0:
+        raise ValueError(f"no valid joint states for the chain on '{topic}' in {bag}")
+    J = jacobian_batch(chain, Q)
+    S = singular_values_batch(J)
+    w = np.prod(S, axis=1)
+    with np.errstate(divide='ignore'):
+        cond = np.where(S[:, -1] > 1e-12, S[:, 0] / S[:, -1], np.inf)
+    return {'t': t, 'q': Q, 'qd': Qd, 'sigma': S, 'w': w, 'cond': cond,
+            'near_singular': intervals(cond > cond_threshold, t)}
+
+
+def command_series(outputs_bag, chain):
+    """(t, Qd) of ik_rate_node's ~/joint_command in an outputs bag (None if absent)."""
+    topics = read_topics(outputs_bag)
+    name = next((n for n in topics if n.endswith('/joint_command')), None)
+    if name is None:
+        return None
+    JointState = message_class('sensor_msgs/msg/JointState')
+    t, Qd = [], []
+    for m in read_messages(outputs_bag, topics=[name]):
+        msg = deserialize_message(m.data, JointState)
+        if set(msg.name) >= set(chain.variable_names) and len(msg.velocity) == len(msg.name):
+            idx = [msg.name.index(n) for n in chain.variable_names]
+            t.append(m.log_time * 1e-9)
+            Qd.append([msg.velocity[i] for i in idx])
+    if not t:
+        return None
+    t = np.array(t)
+    return t - t[0], np.array(Qd)
+
+
+def write_report(result, chain, out_dir, commands=None, title=''):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    os.makedirs(out_dir, exist_ok=True)
+    t = result['t']
+    fig, axes = plt.subplots(4, 1, figsize=(11, 12), sharex=False)
+    for ax in axes[:3]:
+        for a, b in result['near_singular']:
+            ax.axvspan(a, b, color='red', alpha=0.15, lw=0)
+    axes[0].plot(t, result['w'], color='tab:blue')
+    axes[0].set_ylabel('manipulability w')
+    axes[0].set_title(title or 'singularity report')
+    axes[1].semilogy(t, np.minimum(result['cond'], 1e12), color='tab:orange')
+    axes[1].set_ylabel('condition number')
+    for i in range(result['sigma'].shape[1]):
+        axes[2].plot(t, result['sigma'][:, i], label=f'σ{i + 1}')
+    axes[2].set_ylabel('singular values')
+    axes[2].legend(ncol=6, fontsize=8, loc='upper right')
+    if commands is not None:
+        tc, Qd = commands
+        label = 'ik_rate_node joint_command'
+    else:
+        tc, Qd = t, result['qd']
+        label = 'joint_states velocity'
+    limits = chain.velocity_limits
+    frac = np.abs(Qd) / np.where(np.isfinite(limits), limits, np.inf)
+    for i, name in enumerate(chain.variable_names):
+        axes[3].plot(tc, frac[:, i], label=name, lw=1)
+    axes[3].axhline(1.0, color='red', ls='--', lw=1)
+    axes[3].set_ylabel('|q̇| / velocity limit')
+    axes[3].set_xlabel('time (s)')
+    axes[3].set_title(label, fontsize=9)
+    axes[3].legend(ncol=4, fontsize=7, loc='upper right')
+    for ax in axes[:3]:
+        ax.set_xlabel('time (s); shaded: near singular')
+    fig.tight_layout()
+    png = os.path.join(out_dir, 'report.png')
+    fig.savefig(png, dpi=80)
+    plt.close(fig)
+    path = os.path.join(out_dir, 'report.csv')
+    with open(path, 'w', newline='') as f:
+        wr = csv.writer(f)
+        k = result['sigma'].shape[1]
+        wr.writerow(['t', 'manipulability', 'condition_number'] + [f'sigma_{i + 1}' for i in range(k)] +
+                    [f'q_{n}' for n in chain.variable_names])
+        for i in range(len(t)):
+            wr.writerow([f'{t[i]:.6f}', f"{result['w'][i]:.9g}", f"{result['cond'][i]:.9g}"] +
+                        [f'{x:.9g}' for x in result['sigma'][i]] + [f'{x:.9g}' for x in result['q'][i]])
+    return png, path
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog='bag_report', description=__doc__.split('\n')[0])
+    ap.add_argument('bag')
+    ap.add_argument('--urdf', required=True)
+    ap.add_argument('--base-link')
+    ap.add_argument('--tip-link')
+    ap.add_argument('--joint-states', default='/joint_states')
+    ap.add_argument('--outputs', help="a bag of ik_rate_node's outputs, for its joint velocity commands")
+    ap.add_argument('--cond-threshold', type=float, default=100.0)
+    ap.add_argument('-o', '--output', default='report')
+    args = ap.parse_args(argv)
+    chain = chain_from_urdf(args.urdf, args.base_link, args.tip_link)
+    result = analyse(args.bag, chain, args.joint_states, args.cond_threshold)
+    commands = command_series(args.outputs, chain) if args.outputs else None
+    png, path = write_report(result, chain, args.output, commands, os.path.basename(os.path.normpath(args.bag)))
+    print(f"{len(result['t'])} joint states; min manipulability {result['w'].min():.4g}; "
+          f"{len(result['near_singular'])} near-singular interval(s); wrote {png} and {path}")
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
