@@ -13,7 +13,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import MarkerArray
 
-from manipulator_kinematics import FrameError, forward_kinematics, jacobian_from_poses
+from manipulator_kinematics import FrameError, forward_kinematics
+from manipulator_kinematics.codegen import FastJacobian
 from manipulator_kinematics.singularity import rank_tolerance
 from manipulator_kinematics.spatial import quaternion_from_rotation
 from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
@@ -71,7 +72,9 @@ class JacobianNode(Node):
             self.reporter.problem('invalid_model', message)
             return
         self.chain = chain
+        self.fast = FastJacobian(chain)
         self.tcp = np.array(self.params['tcp_offset'], dtype=float)
+        self._tcp_list = tuple(float(x) for x in self.tcp)
         self.frame_name = {'base': chain.base_link, 'tip': chain.tip_link}.get(frame, frame)
         self.layout = JacobianLayout(self.frame_name, chain.tip_link, tuple(self.tcp), chain.variable_names)
         self._jacobian_msg = Float64MultiArray()
@@ -95,12 +98,12 @@ class JacobianNode(Node):
         self._last_output_stamp = stamp_s
         chain = self.chain
         q = merger.positions.copy()
-        poses = forward_kinematics(chain, q)
-        J_base = jacobian_from_poses(poses, 'base', self.tcp)
+        J_base, R_tip, point = self.fast(q, self._tcp_list)
         if self.frame_name == chain.base_link:
             J = J_base
         else:
-            R = poses.frame(self.frame_name)[:3, :3]
+            R = R_tip if self.frame_name == chain.tip_link else \
+                forward_kinematics(chain, q).frame(self.frame_name)[:3, :3]
             J = np.vstack((R.T @ J_base[:3], R.T @ J_base[3:]))
         s = np.linalg.svd(J_base, compute_uv=False)
         w = float(np.prod(s))
@@ -120,9 +123,8 @@ class JacobianNode(Node):
         pose = PoseStamped()
         pose.header.stamp = header_stamp
         pose.header.frame_id = chain.base_link
-        point = poses.point(self.tcp)
         pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in point)
-        qx, qy, qz, qw = quaternion_from_rotation(poses.tip[:3, :3])
+        qx, qy, qz, qw = quaternion_from_rotation(R_tip)
         o = pose.pose.orientation
         o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
         self.pub_pose.publish(pose)

@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
+from .codegen import FastJacobian
 from .dynamics import mass_matrix
-from .kinematics import jacobian
 from .nullspace import objective_velocity
 from .solvers import SolverConfig, solve
 
@@ -80,6 +80,8 @@ class ResolvedRateController:
         else:
             raise ValueError(f"weighting '{self.config.weighting}' is not none, joint or inertia")
         self.tcp = np.asarray(self.config.tcp_offset, dtype=float)
+        self._tcp_list = tuple(float(x) for x in self.tcp)
+        self._fast = FastJacobian(chain)
         self.vel_limits = chain.velocity_limits * self.config.velocity_scale
 
     def reset(self):
@@ -90,14 +92,18 @@ class ResolvedRateController:
             return mass_matrix(self.chain, q)
         return self._W
 
+    def jacobian(self, q):
+        """J at the control point in base axes (generated code, see codegen)."""
+        return self._fast.jacobian(q, self._tcp_list)
+
     def _condition(self, q):
-        s = np.linalg.svd(jacobian(self.chain, q, 'base', self.tcp)[self.mask], compute_uv=False)
+        s = np.linalg.svd(self.jacobian(q)[self.mask], compute_uv=False)
         return float(s[0] / s[-1]) if s[-1] > 1e-12 else math.inf
 
     def raw_velocity(self, q, twist_base):
         """q_dot before the safety stages (for tests and diagnostics)."""
         cfg = self.config
-        J = jacobian(self.chain, q, 'base', self.tcp)[self.mask]
+        J = self.jacobian(q)[self.mask]
         z = None
         if cfg.nullspace_objective != 'none' and cfg.nullspace_gain != 0.0:
             z = cfg.nullspace_gain * objective_velocity(cfg.nullspace_objective, self.chain, q,
