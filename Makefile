@@ -35,6 +35,7 @@ demo: build
 	$(RUN) python scripts/demo.py
 
 bench: build
+	$(VENV)/bin/python -m pip install --disable-pip-version-check -q -r bench/requirements.txt
 	$(RUN) python bench/run_all.py
 
 clean:

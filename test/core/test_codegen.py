@@ -33,3 +33,4 @@ def test_fast_path_equals_reference(name, chain):
         np.testing.assert_allclose(R, poses.tip[:3, :3], atol=1e-14)
         np.testing.assert_allclose(p, poses.point(tcp), atol=1e-14)
         np.testing.assert_allclose(fast.jacobian(list(q), tuple(tcp)), J)
+        np.testing.assert_allclose(fast.jacobian_tip(q, tuple(tcp)), mk.jacobian_tip(chain, q, tcp), atol=1e-13)

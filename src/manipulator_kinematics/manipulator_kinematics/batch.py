@@ -46,7 +46,22 @@ def forward_kinematics_batch(chain, Q):
 
 
 def jacobian_batch(chain, Q, frame='base', tcp_offset=None):
-    """(N, 6, dof) Jacobians, each equal to :func:`kinematics.jacobian` of one row of Q."""
+    """(N, 6, dof) Jacobians, each equal to :func:`kinematics.jacobian` of one row of Q.
+
+    Base and tip axes run the chain's generated straight-line code elementwise over chunks
+    (codegen.FastJacobian.batch); other frames use the recursion below."""
+    if frame in ('base', chain.base_link, 'tip', chain.tip_link):
+        from .codegen import FastJacobian
+        fast = getattr(chain, '_fast_jacobian', None)
+        if fast is None:
+            fast = chain._fast_jacobian = FastJacobian(chain)
+        tcp = (0.0, 0.0, 0.0) if tcp_offset is None else tuple(float(x) for x in tcp_offset)
+        return fast.batch(Q, tcp, 'base' if frame in ('base', chain.base_link) else 'tip')
+    return jacobian_batch_recursive(chain, Q, frame, tcp_offset)
+
+
+def jacobian_batch_recursive(chain, Q, frame='base', tcp_offset=None):
+    """The vectorized recursion (any chain frame), chunk by chunk."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     qj = chain.joint_positions(Q)
     N, n = qj.shape

@@ -153,15 +153,51 @@ class FastJacobian:
     def __init__(self, chain):
         self.chain = chain
         self.source = generate_source(chain)
-        namespace = {'_sin': math.sin, '_cos': math.cos}
-        exec(compile(self.source, f'<generated kinematics of {chain!r}>', 'exec'), namespace)
-        self._f = namespace['chain_kinematics']
+        code = compile(self.source, f'<generated kinematics of {chain!r}>', 'exec')
+        scalar = {'_sin': math.sin, '_cos': math.cos}
+        vector = {'_sin': np.sin, '_cos': np.cos}
+        exec(code, scalar)
+        exec(code, vector)
+        self._f = scalar['chain_kinematics']
+        self._f_vec = vector['chain_kinematics']      # the same code, elementwise on arrays
         self.dof = chain.dof
 
     def __call__(self, q, tcp_offset=(0.0, 0.0, 0.0)):
         q = q.tolist() if isinstance(q, np.ndarray) else q     # math on Python floats, not np.float64
         J, R, p = self._f(*q, *tcp_offset)
         return np.array(J).reshape(6, self.dof), np.array(R).reshape(3, 3), np.array(p)
+
+    def batch(self, Q, tcp_offset=(0.0, 0.0, 0.0), frame='base', chunk=4096):
+        """(N, 6, dof) Jacobians at the control point in base ('base') or tip ('tip') axes: the
+        generated code run elementwise on cache-sized chunks of configurations."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        N = len(Q)
+        Qt = np.ascontiguousarray(Q.T)
+        out = np.empty((N, 6, self.dof))
+        n6 = 6 * self.dof
+        for s in range(0, N, chunk):
+            e = min(N, s + chunk)
+            J, R, _ = self._f_vec(*Qt[:, s:e], *tcp_offset)
+            block = out[s:e].reshape(e - s, n6)
+            for i, v in enumerate(J):
+                block[:, i] = v
+            if frame == 'tip':
+                Rm = np.empty((e - s, 3, 3))
+                Rf = Rm.reshape(e - s, 9)
+                for i, v in enumerate(R):
+                    Rf[:, i] = v
+                Rt = Rm.transpose(0, 2, 1)
+                out[s:e, :3] = Rt @ out[s:e, :3]
+                out[s:e, 3:] = Rt @ out[s:e, 3:]
+            elif frame != 'base':
+                raise ValueError(f"batch frame '{frame}' is neither 'base' nor 'tip'")
+        return out
+
+    def jacobian_tip(self, q, tcp_offset=(0.0, 0.0, 0.0)):
+        """^NJ: the same Jacobian in tip axes, diag(R^T, R^T) ^0J."""
+        J, R, _ = self(q, tcp_offset)
+        Rt = R.T
+        return np.vstack((Rt @ J[:3], Rt @ J[3:]))
 
     def jacobian(self, q, tcp_offset=(0.0, 0.0, 0.0)):
         """J alone (6 x dof, base axes at the control point)."""

@@ -108,8 +108,10 @@ class ResolvedRateController:
         if cfg.nullspace_objective != 'none' and cfg.nullspace_gain != 0.0:
             z = cfg.nullspace_gain * objective_velocity(cfg.nullspace_objective, self.chain, q,
                                                          self.tcp, self.mask)
-        sol = solve(J, np.asarray(twist_base, dtype=float)[self.mask], cfg.solver, self._weight(q), z)
-        s = np.linalg.svd(J, compute_uv=False)
+        W = self._weight(q)
+        sol = solve(J, np.asarray(twist_base, dtype=float)[self.mask], cfg.solver, W, z)
+        # unweighted: the solver's singular values are J's own; weighted ones are of J L^-T
+        s = sol.singular_values if W is None else np.linalg.svd(J, compute_uv=False)
         cond = float(s[0] / s[-1]) if s[-1] > 1e-12 else math.inf
         return sol.q_dot, cond
 
@@ -121,9 +123,10 @@ class ResolvedRateController:
         flags = []
         scale = 1.0
         # --- singularity: slow down / stop unless moving away (with hysteresis)
-        probe_dt = max(dt, 1e-3)
-        cond_next = self._condition(q + q_dot * probe_dt)
-        moving_away = cond_next < cond
+        # (the look-ahead costs a Jacobian and an SVD: only near a singularity does it matter)
+        moving_away = False
+        if cond > cfg.slowdown_threshold or self._halted:
+            moving_away = self._condition(q + q_dot * max(dt, 1e-3)) < cond
         release = cfg.stop_threshold * (1.0 - cfg.hysteresis)
         if self._halted and (cond < release or moving_away):
             self._halted = False

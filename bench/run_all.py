@@ -1,0 +1,13 @@
+#!/usr/bin/env python3
+"""Run every benchmark (make bench). Not part of make test."""
+import pathlib
+import subprocess
+import sys
+
+HERE = pathlib.Path(__file__).resolve().parent
+for script in ('bench_kinematics.py', 'bench_node_latency.py'):
+    if (HERE / script).exists():
+        print(f'\n## {script}\n', flush=True)
+        code = subprocess.call([sys.executable, str(HERE / script)])
+        if code:
+            sys.exit(code)
