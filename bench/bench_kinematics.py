@@ -28,6 +28,10 @@ except ImportError:  # the reference is optional
     pin = None
 
 
+NOMINAL = {'ur5e': np.array([0.2, -1.2, 1.5, -1.6, -1.4, 0.3]),
+           'panda': np.array([0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.6])}
+
+
 def per_call_us(fn, number, repeats):
     times = timeit.repeat(fn, number=number, repeat=repeats)
     return statistics.median(times) / number * 1e6
@@ -50,13 +54,14 @@ def kernels(name, number, repeats, rows):
     qd = rng.uniform(-1, 1, chain.dof)
     F = rng.normal(size=6)
     ctl = rr.ResolvedRateController(chain, rr.ControllerConfig(solver=SolverConfig('adaptive_dls')))
+    q_nominal = NOMINAL[name]        # a well-conditioned pose: the cycle's common case
     twist = np.array([0.05, 0.0, 0.02, 0.0, 0.1, 0.0])
     ops = {
         'jacobian base axes': (lambda: fast.jacobian(q), lambda: mk.jacobian_base(chain, q)),
         'jacobian tip axes': (lambda: fast.jacobian_tip(q), lambda: mk.jacobian_tip(chain, q)),
         'Jdot qdot': (None, lambda: mk.jacobian_derivative_times_rate(chain, q, qd)),
         'gravity torques': (None, lambda: gravity_torques(chain, q)),
-        'control cycle (J, adaptive DLS, limits)': (None, lambda: ctl.step(q, twist, 0.01)),
+        'control cycle (J, adaptive DLS, limits)': (None, lambda: ctl.step(q_nominal, twist, 0.01)),
         'J^T F': (lambda: fast.jacobian(q).T @ F, lambda: mk.joint_torques_from_wrench(chain, q, F)),
     }
     peers = {}
@@ -64,6 +69,8 @@ def kernels(name, number, repeats, rows):
         model, data, fid, idx = pin_model(name, chain)
         qp = np.zeros(model.nq)
         qp[idx] = q
+        qp_nominal = np.zeros(model.nq)
+        qp_nominal[idx] = q_nominal
         vp = np.zeros(model.nv)
         vp[idx] = qd
         assert np.allclose(pin.computeFrameJacobian(model, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)[:, idx],
@@ -74,7 +81,7 @@ def kernels(name, number, repeats, rows):
             return pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
 
         def pin_cycle():
-            J = pin.computeFrameJacobian(model, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)
+            J = pin.computeFrameJacobian(model, data, qp_nominal, fid, pin.LOCAL_WORLD_ALIGNED)
             U, s, Vt = np.linalg.svd(J, full_matrices=False)
             lam2 = 0.0 if s[-1] >= 0.04 else (1 - (s[-1] / 0.04) ** 2) * 0.01
             dq = Vt.T @ ((s / (s ** 2 + lam2)) * (U.T @ twist))
