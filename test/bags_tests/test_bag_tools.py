@@ -61,6 +61,8 @@ def run(launch, args):
 
 
 def test_play_record_roundtrip_and_rosbags_opens_it(launch, probe, tmp_path):
+    if not (SAMPLES / 'talker').exists():
+        pytest.skip(f'{SAMPLES} not present (CI and sessions have shared/ beside the checkout)')
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
     out = tmp_path / 'rec'
