@@ -32,9 +32,18 @@ def test_refusals_name_the_problem_and_change_nothing():
     for args, kind, text in cases:
         problem = m.update(*args)
         assert problem.kind == kind and text in problem.message, problem
-    problem = m.update(['a'], [7.0], stamp=4.0)
+    problem = m.update(['a'], [7.0], stamp=4.5)
     assert problem.kind == js.OUT_OF_ORDER and "joint 'a'" in problem.message
     assert list(m.positions) == [1.0, 2.0, 3.0]
+
+
+def test_clock_reset_is_accepted_with_a_notice():
+    m = JointStateMerger(NAMES)
+    assert m.update(list(NAMES), [1.0, 2.0, 3.0], stamp=100.0) is None and m.notice is None
+    assert m.update(list(NAMES), [1.5, 2.0, 3.0], stamp=2.0) is None
+    assert m.notice.kind == js.TIME_RESET and 'jumped back 98.000 s' in m.notice.message
+    assert m.update(list(NAMES), [1.6, 2.0, 3.0], stamp=2.01) is None and m.notice is None
+    assert m.update(['a'], [0.0], stamp=1.5).kind == js.OUT_OF_ORDER
 
 
 def test_nan_in_a_joint_outside_the_chain_is_ignored():

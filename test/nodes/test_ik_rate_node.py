@@ -238,3 +238,35 @@ def test_shutdown_sends_final_zero(launch, probe):
     assert s.node.stop(signal.SIGTERM) == 0
     probe.spin_for(0.3)
     assert not any(s.cmd[-1].data), s.cmd[-1].data
+
+
+def test_runtime_parameters_validated_atomically(launch, probe):
+    from rcl_interfaces.msg import Parameter as ParamMsg, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParametersAtomically
+    s = IkSession(launch, probe, 'panda', params={'solver': 'pinv'})
+    setter = probe.node.create_client(SetParametersAtomically, f'{NS}/set_parameters_atomically')
+    getter = probe.node.create_client(GetParameters, f'{NS}/get_parameters')
+    assert setter.wait_for_service(10.0) and getter.wait_for_service(10.0)
+
+    def call(client, request):
+        future = client.call_async(request)
+        assert probe.spin_until(future.done, 10.0)
+        return future.result()
+
+    def double(name, value):
+        return ParamMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+
+    def current(name):
+        return call(getter, GetParameters.Request(names=[name])).values[0].double_value
+
+    # one bad value in a set: the whole set is refused, the old values stay, the reason names it
+    res = call(setter, SetParametersAtomically.Request(parameters=[double('nullspace_gain', 0.5),
+                                                                   double('velocity_scale', 2.0)]))
+    assert not res.result.successful and "velocity_scale" in res.result.reason
+    assert current('velocity_scale') == 1.0 and current('nullspace_gain') == 0.0
+    res = call(setter, SetParametersAtomically.Request(parameters=[double('velocity_scale', 0.25)]))
+    assert res.result.successful and current('velocity_scale') == 0.25
+    # and the new value takes effect: a far too fast twist is held to a quarter of the limits
+    msgs = s.drive([2.0, 0, 0, 0, 0, 0], 'base_link', seconds=0.5)
+    peak = max(np.max(np.abs(m.velocity) / s.chain.velocity_limits) for m in msgs[10:])
+    assert peak == pytest.approx(0.25, rel=1e-6)

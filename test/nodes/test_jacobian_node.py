@@ -57,7 +57,7 @@ class JacobianClient:
         if expect:
             assert self.probe.spin_until(lambda: len(self.jacobian) > before and len(self.pose) > before
                                          and len(self.w) > before and len(self.sv) > before, timeout), \
-                'no output for a valid joint state'
+                f'no output for a valid joint state: {[len(b) for b in (self.jacobian, self.pose, self.w, self.sv)]} {before}'
         else:
             self.probe.spin_for(0.5)
             assert len(self.jacobian) == before, 'the node published for an invalid joint state'
@@ -180,7 +180,7 @@ BAD_INPUTS = [
     ('duplicate_name', lambda names: JointState(name=['joint_1', 'joint_1', 'joint_2', 'joint_3'],
                                                 position=[0.1, 0.1, 0.2, 0.3]), "'joint_1' twice"),
     ('empty', lambda names: JointState(), 'no names'),
-    ('out_of_order', lambda names: joint_state(names, [0.1, 0.2, 0.3], stamp=(5, 0)), 'older than the last one'),
+    ('out_of_order', lambda names: joint_state(names, [0.1, 0.2, 0.3], stamp=(19, 600000000)), 'older than the last one'),
 ]
 
 
@@ -202,6 +202,11 @@ def test_bad_inputs_publish_nothing_and_are_reported(launch, probe):
         # and a good message still goes through
         client.send(joint_state(names, [0.1, 0.2, 0.3], stamp=(20, 0), shuffle_seed=3))
         assert node.alive()
+    # a jump back of more than a second is a clock reset: accepted (and reported), not a lock-out
+    client.send(joint_state(names, [0.1, 0.2, 0.3], stamp=(3, 0)))
+    assert probe.spin_until(lambda: 'clock reset' in client.diagnostic_text(), 5.0)
+    client.send(joint_state(names, [0.1, 0.2, 0.3], stamp=(3, 1000)))
+    assert 'callback failed' not in node.output()
     for arr in client.jacobian:
         assert all(math.isfinite(x) for x in arr.data)
     counts = {kv.key: kv.value for a in client.diagnostics for s in a.status if s.name == NS for kv in s.values}

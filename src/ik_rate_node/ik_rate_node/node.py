@@ -25,7 +25,7 @@ from manipulator_kinematics.solvers import SOLVERS, SolverConfig
 from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
 from manipulator_node_common.joint_state_input import JointStateInput
 from manipulator_node_common.node_main import main_for
-from manipulator_node_common.parameters import ParameterSet, vector_check
+from manipulator_node_common.parameters import ParameterError, ParameterSet, vector_check
 from manipulator_node_common.robot_model import ModelUnavailable, RobotModelSource, declare_model_parameters
 
 STATUS_LEVEL = {rr.OK: OK, rr.DECELERATE_SINGULARITY: WARN, rr.HALT_SINGULARITY: WARN,
@@ -84,10 +84,7 @@ class IkRateNode(Node):
         p.declare('command_out_type', 'joint_velocity', 'joint_velocity, or joint_trajectory to also '
                   'publish ~/joint_trajectory (one point: integrated positions and velocities).',
                   choices=('joint_velocity', 'joint_trajectory'), read_only=True)
-        if p['singularity_slowdown_threshold'] > p['singularity_stop_threshold']:
-            from manipulator_node_common.parameters import ParameterError
-            raise ParameterError("parameter 'singularity_slowdown_threshold' must not exceed "
-                                 "'singularity_stop_threshold'")
+        self._check_thresholds()
         qos = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_cmd = self.create_publisher(Float64MultiArray, '~/joint_velocity_cmd', qos)
         self.pub_js = self.create_publisher(JointState, '~/joint_command', qos)
@@ -107,8 +104,14 @@ class IkRateNode(Node):
         self.joint_input = JointStateInput(self, self.reporter, self._on_joint_state)
         self.create_subscription(TwistStamped, '~/twist_cmd', self._on_twist, qos)
         self.model = RobotModelSource(self, p, self.reporter, self._on_model)
-        p.on_change(lambda changes: self._build_controller())
+        p.on_change(lambda changes: (self._check_thresholds(), self._build_controller()))
         self.timer = self.create_timer(self.dt, self._tick)
+
+    def _check_thresholds(self):
+        p = self.params
+        if p['singularity_slowdown_threshold'] > p['singularity_stop_threshold']:
+            raise ParameterError("parameter 'singularity_slowdown_threshold' must not exceed "
+                                 "'singularity_stop_threshold'")
 
     # ------------------------------------------------------------------ model
     def _on_model(self, chain):

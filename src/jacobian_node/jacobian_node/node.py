@@ -129,8 +129,12 @@ class JacobianNode(Node):
         o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
         self.pub_pose.publish(pose)
 
-        if merger.has_velocities():
-            v = J @ merger.velocities
+        v = J @ merger.velocities if merger.has_velocities() else None
+        if v is not None and not np.all(np.isfinite(v)):
+            self.reporter.problem('non_finite', 'the twist J q_dot overflows for joint velocities '
+                                  f'{merger.velocities.tolist()}; no twist published')
+            v = None
+        if v is not None:
             tw = TwistStamped()
             tw.header.stamp = header_stamp
             tw.header.frame_id = self.frame_name

@@ -16,6 +16,7 @@ DUPLICATE_NAME = 'duplicate_name'
 NON_FINITE = 'non_finite'
 OUT_OF_ORDER = 'out_of_order'
 MISSING_JOINTS = 'missing_joints'
+TIME_RESET = 'time_reset'          # a notice, not a refusal
 PROBLEM_KINDS = (EMPTY, LENGTH_MISMATCH, DUPLICATE_NAME, NON_FINITE, OUT_OF_ORDER, MISSING_JOINTS)
 
 
@@ -28,7 +29,12 @@ class JointStateProblem:
 class JointStateMerger:
     """Latest position (and velocity, effort) of each chain variable, merged by name."""
 
-    def __init__(self, variable_names):
+    def __init__(self, variable_names, reset_after=1.0):
+        """``reset_after``: a stamp this many seconds (or more) older than the last accepted one is
+        a clock reset (a restarted simulation, a replayed bag): accepted, with ``notice`` set; a
+        smaller step back is out of order and refused."""
+        self.reset_after = reset_after
+        self.notice = None
         self.names = tuple(variable_names)
         self._index = {n: i for i, n in enumerate(self.names)}
         n = len(self.names)
@@ -68,9 +74,17 @@ class JointStateMerger:
                 v = values[i]
                 if not math.isfinite(v):
                     return JointStateProblem(NON_FINITE, f"joint '{names[i]}' {field} is {v}")
+        self.notice = None
         if stamp and hits:
             for i, k in hits:
-                if stamp < self._stamps[k]:
+                back = self._stamps[k] - stamp
+                if back >= self.reset_after:
+                    self.notice = JointStateProblem(
+                        TIME_RESET, f'joint state stamps jumped back {back:.3f} s (clock reset?): '
+                        'starting over from this message')
+                    self._stamps[:] = -math.inf
+                    break
+                if back > 0:
                     return JointStateProblem(
                         OUT_OF_ORDER, f"joint state stamp {stamp:.9f} is older than the last one "
                         f"accepted for joint '{names[i]}' ({self._stamps[k]:.9f})")
@@ -104,4 +118,4 @@ class JointStateMerger:
         return bool(np.all(np.isfinite(self.efforts)))
 
     def reset(self):
-        self.__init__(self.names)
+        self.__init__(self.names, self.reset_after)

@@ -41,8 +41,11 @@ class ProblemReporter:
             self._last_log[kind] = now
             repeats = self.counts[kind]
             suffix = f' ({repeats} so far)' if repeats > 1 else ''
-            log = self._node.get_logger()
-            (log.error if level == ERROR else log.warning)(f'{kind}: {message}{suffix}')
+            # rclpy refuses two severities from one call site: one call per severity
+            if level == ERROR:
+                self._node.get_logger().error(f'{kind}: {message}{suffix}')
+            else:
+                self._node.get_logger().warning(f'{kind}: {message}{suffix}')
 
     def set_status(self, level, message, values=None):
         """The node's own status when no recent problem overrides it."""

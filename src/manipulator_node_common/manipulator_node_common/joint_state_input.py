@@ -5,6 +5,8 @@ from sensor_msgs.msg import JointState
 
 from manipulator_kinematics import JointStateMerger
 
+from .diagnostics import WARN
+
 
 def stamp_seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
@@ -40,6 +42,8 @@ class JointStateInput:
             self.refused += 1
             self._reporter.problem(problem.kind, problem.message)
             return
+        if merger.notice is not None:
+            self._reporter.problem(merger.notice.kind, merger.notice.message, level=WARN)
         if not merger.last_update_touched_chain:
             return
         if not merger.complete:

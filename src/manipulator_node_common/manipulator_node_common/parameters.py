@@ -77,7 +77,9 @@ class ParameterSet:
         return value
 
     def on_change(self, listener):
-        """listener(dict of accepted changes) runs after a set of changes is accepted."""
+        """listener(dict of changes) runs when a set of changes passed the per-parameter checks;
+        it may raise ParameterError / ValueError to refuse the whole set (the old values are then
+        restored and the listeners called again with {})."""
         self._listeners.append(listener)
 
     def _on_set(self, params):
@@ -101,9 +103,18 @@ class ParameterSet:
                 return SetParametersResult(successful=False, reason=reason)
             changes[p.name] = value
         if changes and all(n in self.values for n in changes):
+            old = dict(self.values)
             self.values.update(changes)
-            for listener in self._listeners:
-                listener(changes)
+            try:
+                for listener in self._listeners:
+                    listener(changes)
+            except (ParameterError, ValueError) as e:
+                # a listener refused the combination: roll back, nothing changes
+                self.values = old
+                for listener in self._listeners:
+                    listener({})
+                self._node.get_logger().warning(f'refused: {e}')
+                return SetParametersResult(successful=False, reason=str(e))
         return SetParametersResult(successful=True)
 
     def __getitem__(self, name):

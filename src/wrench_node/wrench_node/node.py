@@ -159,6 +159,9 @@ class WrenchNode(Node):
         F, unsensed = estimate_wrench(J, merger.efforts - tau_g, config, p['singularity_epsilon'])
         frame = p['estimate_frame']
         W = wrench_in_frame(poses, F, frame, self.tcp)
+        if not np.all(np.isfinite(W)):
+            self.reporter.problem('non_finite', f'the estimated wrench overflows for efforts {merger.efforts.tolist()}')
+            return
         out = WrenchStamped()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = {'base': self.chain.base_link, 'tip': self.chain.tip_link}.get(frame, frame)
