@@ -133,3 +133,13 @@ def test_singularity_slowdown_stop_and_hysteresis():
     # ... and a command back towards the workspace lowers the condition number: released
     back = ctl.step(q, -out_dir, 0.01)
     assert back.status != rr.HALT_SINGULARITY and np.linalg.norm(back.q_dot) > 0
+
+
+def test_absurd_but_finite_twist_gives_zero_not_an_exception(panda):
+    ctl = rr.ResolvedRateController(panda)
+    out = ctl.step(Q0, np.array([1e308, 0, 0, 0, 0, -1e308]), 0.01)
+    assert out.status == rr.INVALID_INPUT and not np.any(out.q_dot)
+    q = Q0.copy()
+    q[0] = 1e308                                   # finite, absurd joint position
+    out = ctl.step(q, np.array([0.01, 0, 0, 0, 0, 0]), 0.01)
+    assert np.all(np.isfinite(out.q_dot)) and np.all(np.abs(out.q_dot) <= panda.velocity_limits)

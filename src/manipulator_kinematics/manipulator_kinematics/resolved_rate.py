@@ -119,14 +119,18 @@ class ResolvedRateController:
         """Joint velocities for the base-axes twist [v; w] of the control point, and the status."""
         cfg = self.config
         q = np.asarray(q, dtype=float)
-        q_dot, cond = self.raw_velocity(q, twist_base)
+        with np.errstate(over='ignore', invalid='ignore'):
+            q_dot, cond = self.raw_velocity(q, twist_base)
+        if not np.all(np.isfinite(q_dot)):       # e.g. a finite but absurd twist overflowed
+            return StepResult(np.zeros(self.chain.dof), INVALID_INPUT, cond, 0.0, (INVALID_INPUT,))
         flags = []
         scale = 1.0
         # --- singularity: slow down / stop unless moving away (with hysteresis)
         # (the look-ahead costs a Jacobian and an SVD: only near a singularity does it matter)
         moving_away = False
         if cond > cfg.slowdown_threshold or self._halted:
-            moving_away = self._condition(q + q_dot * max(dt, 1e-3)) < cond
+            q_probe = q + q_dot * max(dt, 1e-3)
+            moving_away = bool(np.all(np.isfinite(q_probe))) and self._condition(q_probe) < cond
         release = cfg.stop_threshold * (1.0 - cfg.hysteresis)
         if self._halted and (cond < release or moving_away):
             self._halted = False
