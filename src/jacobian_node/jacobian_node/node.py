@@ -46,7 +46,7 @@ class JacobianNode(Node):
                   'ellipsoid is unbounded at a singularity).', low=1e-3)
         p.declare('max_rate', 0.0, 'Most outputs per second (Hz, by joint-state stamp); 0: one '
                   'output set per accepted joint state.', low=0.0, high=100000.0)
-        qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_jacobian = self.create_publisher(Float64MultiArray, '~/jacobian', qos)
         self.pub_pose = self.create_publisher(PoseStamped, '~/pose', qos)
         self.pub_twist = self.create_publisher(TwistStamped, '~/twist', qos)

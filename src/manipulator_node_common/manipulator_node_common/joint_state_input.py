@@ -16,7 +16,7 @@ class JointStateInput:
     """Calls ``on_state(msg, merger)`` for every accepted message that touches the chain once all
     chain joints have a position. Refusals go to ``reporter.problem(kind, message)``."""
 
-    def __init__(self, node, reporter, on_state, depth=100):
+    def __init__(self, node, reporter, on_state, depth=1000):
         self._reporter = reporter
         self._on_state = on_state
         self.merger = None

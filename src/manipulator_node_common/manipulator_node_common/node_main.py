@@ -1,4 +1,5 @@
 """main() for the nodes: init, spin, clean exit on Ctrl-C / SIGTERM, one-line reason on bad setup."""
+import os
 import signal
 import sys
 
@@ -7,6 +8,19 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .parameters import ParameterError
 from .robot_model import ModelUnavailable
+
+
+def make_executor():
+    """rclpy's EventsExecutor (a C++ event queue, far less overhead per callback than the wait-set
+    executors) when this rclpy has it, else SingleThreadedExecutor. Only its spin_once is used:
+    EventsExecutor.spin() runs no callbacks with the PyPI Jazzy wheels."""
+    if os.environ.get('MANIPULATOR_EXECUTOR', 'events') == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor()
+        except ImportError:
+            pass
+    return SingleThreadedExecutor()
 
 
 def run(node_class, args=None):
@@ -29,7 +43,7 @@ def run(node_class, args=None):
         except (ModelUnavailable, ParameterError) as e:
             rclpy.logging.get_logger(node_class.NODE_NAME).fatal(f'cannot start: {e}')
             return 1
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         errors = 0
         while not stop['requested'] and rclpy.ok():

@@ -55,7 +55,7 @@ class WrenchNode(Node):
         p.declare('singularity_epsilon', 0.04, 'estimate: sigma_min below which damping starts; directions '
                   'with a smaller singular value are reported as not sensed.', low=1e-9)
         p.declare('lambda_max', 0.1, 'estimate: damping at sigma_min = 0.', low=0.0)
-        qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         self.mode = p['mode']
         if self.mode == 'command':
             self.pub_torques = self.create_publisher(JointState, '~/joint_torques', qos)
