@@ -117,8 +117,8 @@ def main():
         driver.destroy_node()
         rclpy.shutdown()
     print(f'# {args.rate:.0f} Hz for {args.seconds:.0f} s, Panda (7-DOF), shared-memory DDS, EventsExecutor')
-    print('| node | received / sent | p50 (µs) | p90 (µs) | p99 (µs) | CPU % | highest rate without drops (of %s) |'
-          % ', '.join(f'{r:.0f}' for r in args.sweep))
+    tried = ', '.join(f'{r:.0f}' for r in args.sweep)
+    print(f'| node | received / sent | p50 (µs) | p90 (µs) | p99 (µs) | CPU % | highest rate without drops (of {tried}) |')
     print('|---|---|---|---|---|---|---|')
     for name, r in rows.items():
         print(f"| {name} | {r['received']} / {r['sent']} | {r['p50']:.0f} | {r['p90']:.0f} | {r['p99']:.0f} | "
