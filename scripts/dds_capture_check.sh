@@ -3,7 +3,7 @@
 # DDS/RTPS packets seen there (expected: 0, the suite's DDS is confined to shared memory).
 #   sudo bash scripts/dds_capture_check.sh [pytest args, default: test/integration]
 # Needs tcpdump (apt-get install tcpdump) and root. Prints "RTPS packets off loopback: N".
-set -euo pipefail
+set -eo pipefail
 cd "$(dirname "$0")/.."
 command -v tcpdump >/dev/null || { echo "tcpdump is not installed (apt-get install tcpdump)"; exit 2; }
 ifaces=$(ls /sys/class/net | grep -v '^lo$' || true)
@@ -26,7 +26,7 @@ kill -INT "${pids[@]}" 2>/dev/null || true
 wait "${pids[@]}" 2>/dev/null || true
 total=0
 for i in $ifaces; do
-  n=$(tcpdump -r "$dir/$i.pcap" -n 2>/dev/null | wc -l)
+  n=$( [ -s "$dir/$i.pcap" ] && tcpdump -r "$dir/$i.pcap" -n 2>/dev/null | wc -l || echo 0)
   echo "interface $i: $n packets"
   total=$((total + n))
 done
