@@ -4,7 +4,7 @@
 Integrates each velocity command (std_msgs/Float64MultiArray, chain order) over one command
 period (``--dt``) and publishes sensor_msgs/JointState (positions, and the velocity being
 executed) on ``joint_states`` right after each command and at ``--rate`` Hz otherwise. SIGUSR1
-makes it stop publishing (a joint-state publisher that dies). Prints "applied N nonzero M" on exit.
+makes it stop publishing (a joint-state publisher that dies), SIGUSR2 resumes it. Prints "applied N nonzero M" on exit.
 """
 import argparse
 import signal
@@ -57,6 +57,7 @@ def main():
     signal.signal(signal.SIGINT, lambda *a: stop.update(now=True))
     signal.signal(signal.SIGTERM, lambda *a: stop.update(now=True))
     signal.signal(signal.SIGUSR1, lambda *a: stop.update(publishing=True))   # the robot goes silent
+    signal.signal(signal.SIGUSR2, lambda *a: stop.update(publishing=False))  # and comes back
     while not stop['now']:
         rclpy.spin_once(node, timeout_sec=0.05)
     print(f"applied {counts['applied']} nonzero {counts['nonzero']} q {','.join(repr(x) for x in q)}", flush=True)

@@ -141,7 +141,7 @@ def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
                 report['windows'].append({'t': w * window, 'inputs': len(in_w)})
             row = report['windows'][w]
             row[f'{topic} drops'] = len(in_w) - len(lw)
-            row[f'{topic} p50/p90/p99 us'] = tuple(np.round(np.percentile(lw, [50, 90, 99]), 0)) if len(lw) else None
+            row[f'{topic} p50/p90/p99 us'] = tuple(int(x) for x in np.percentile(lw, [50, 90, 99])) if len(lw) else None
     growth = {}
     for name, samples in rss.items():
         warm = [r for t, r in samples if t >= 0.2 * seconds]

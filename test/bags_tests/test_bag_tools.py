@@ -1,7 +1,6 @@
 """The bag player and recorder against real rosbag2 bags, the independent rosbags library, and
 the committed fixtures' generator."""
 import os
-import pathlib
 import sys
 import time
 

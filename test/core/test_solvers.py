@@ -1,6 +1,5 @@
 """Solvers against their closed forms; null-space motion leaves the task untouched; the
 resolved-rate safety stages."""
-import math
 
 import numpy as np
 import pytest

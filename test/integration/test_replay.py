@@ -4,7 +4,6 @@ propagation, closed forms. Written with the bag tools' pytest plugin (fixture ba
 import math
 
 import numpy as np
-import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
@@ -171,3 +170,53 @@ def test_throughput_1khz_no_drops(bag_replay):
     assert len(expected) == 3000
     assert [stamp_of(m) for _, m in result['/jacobian_node/pose']] == [s for s, _ in expected]
     assert len(result['/jacobian_node/jacobian']) == 3000
+
+
+def _twists_and_wrenches(name):
+    T = bagfile.message_class('geometry_msgs/msg/TwistStamped')
+    W = bagfile.message_class('geometry_msgs/msg/WrenchStamped')
+    tw = [deserialize_message(m.data, T) for m in bagfile.read_messages(str(BAGS / name), ['/ik_rate_node/twist_cmd'])]
+    wr = [deserialize_message(m.data, W) for m in bagfile.read_messages(str(BAGS / name), ['/wrench_node/wrench'])]
+    vec = lambda v: [v.x, v.y, v.z]
+    return (np.array([vec(t.twist.linear) + vec(t.twist.angular) for t in tw]),
+            np.array([vec(w.wrench.force) + vec(w.wrench.torque) for w in wr]), wr)
+
+
+def test_ik_rate_node_alone_on_ur5e_bag(bag_replay):
+    chain = mk.chain_from_urdf(urdf_path('ur5e'))
+    result = bag_replay(str(BAGS / 'ur5e_500hz'),
+                        nodes=[('ik_rate_node', {'urdf_path': urdf_path('ur5e'), 'rate': 100.0, 'solver': 'pinv'})],
+                        outputs=['/ik_rate_node/joint_command', '/ik_rate_node/status'],
+                        wait_topics={'/joint_states': 1, '/ik_rate_node/twist_cmd': 1})
+    V, _, _ = _twists_and_wrenches('ur5e_500hz')
+    moving = [m for _, m in result['/ik_rate_node/joint_command'] if any(m.velocity)]
+    assert len(moving) > 200                            # ~3 s of commands at 100 Hz
+    for m in moving[::7]:
+        qd = np.array(m.velocity)
+        q = np.array(m.position) - qd / 100.0
+        v = mk.jacobian_finite_difference(chain, q) @ qd
+        # J q_dot is exactly one of the recorded twists (the one the node held)
+        assert np.abs(V - v).max(axis=1).min() < 1e-6
+        assert np.all(np.abs(qd) <= chain.velocity_limits)
+
+
+def test_wrench_node_alone_on_ur5e_bag(bag_replay):
+    chain = mk.chain_from_urdf(urdf_path('ur5e'))
+    result = bag_replay(str(BAGS / 'ur5e_500hz'),
+                        nodes=[('wrench_node', {'urdf_path': urdf_path('ur5e'), 'gravity_compensation': True})],
+                        outputs=['/wrench_node/joint_torques'],
+                        wait_topics={'/joint_states': 1, '/wrench_node/wrench': 1})
+    expected = dict(valid_states(chain, bag_joint_states('ur5e_500hz')))
+    _, W, wr = _twists_and_wrenches('ur5e_500hz')
+    torques = [m for _, m in result['/wrench_node/joint_torques']]
+    assert len(torques) == len(expected) == 1500
+    answered = 0
+    for m in torques[60::31]:
+        q = expected[stamp_of(m)]
+        tau = np.array([m.effort[m.name.index(n)] for n in chain.variable_names])
+        g = mk.dynamics.gravity_torques(chain, q)
+        # wrenches are in tool0 axes at its origin (= the tip): static propagation of one of them
+        err = min(np.abs(tau - g - mk.joint_torques_static_propagation(chain, q, w)).max() for w in W)
+        assert err < 1e-9
+        answered += 1
+    assert answered > 40

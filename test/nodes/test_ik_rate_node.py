@@ -178,6 +178,11 @@ def test_timeouts_give_zero_velocity_not_silence(launch, probe):
     s.drive([0.02, 0, 0, 0, 0, 0], 'base_link', seconds=0.5)
     assert all(not any(m.data) for m in s.cmd[-20:])
     assert s.status[-1].data == rr.COMMAND_TIMEOUT
+    # the robot comes back: motion resumes
+    s.sim.proc.send_signal(signal.SIGUSR2)
+    s.drive([0.02, 0, 0, 0, 0, 0], 'base_link', seconds=0.6)
+    assert all(any(m.data) for m in s.cmd[-10:])
+    assert s.status[-1].data == rr.OK
 
 
 def test_invalid_twists_zero_velocity_and_reported(launch, probe):
@@ -270,3 +275,45 @@ def test_runtime_parameters_validated_atomically(launch, probe):
     msgs = s.drive([2.0, 0, 0, 0, 0, 0], 'base_link', seconds=0.5)
     peak = max(np.max(np.abs(m.velocity) / s.chain.velocity_limits) for m in msgs[10:])
     assert peak == pytest.approx(0.25, rel=1e-6)
+
+
+def test_use_sim_time_clock_drives_the_loop_and_timeouts(launch, probe):
+    from rosgraph_msgs.msg import Clock
+    chain = mk.chain_from_urdf(urdf_path('panda'))
+    node = launch('ik_rate_node', params={'urdf_path': urdf_path('panda'), 'rate': 100.0, 'use_sim_time': True,
+                                          'solver': 'pinv'})
+    clock = probe.publisher(Clock, '/clock')
+    js = probe.publisher(JointState, '/joint_states')
+    tw = probe.publisher(TwistStamped, f'{NS}/twist_cmd')
+    out = probe.subscribe(JointState, f'{NS}/joint_command')
+    probe.wait_for_subscribers(js)
+    probe.wait_for_subscribers(clock)
+    sim = [1000.0]
+
+    def advance(seconds, twist=True, step=0.002):
+        for _ in range(int(seconds / step)):
+            sim[0] += step
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = int(sim[0]), int(round((sim[0] % 1) * 1e9))
+            clock.publish(c)
+            m = JointState(name=list(chain.variable_names), position=Q0['panda'])
+            m.header.stamp = c.clock
+            js.publish(m)
+            if twist:
+                t = TwistStamped()
+                t.twist.linear.x = 0.02
+                tw.publish(t)
+            probe.spin_for(0.001)
+
+    advance(1.5)
+    assert out, node.output()
+    t_last = out[-1].header.stamp.sec + out[-1].header.stamp.nanosec * 1e-9
+    assert abs(t_last - sim[0]) < 0.1                       # stamped on the simulated clock
+    assert any(any(m.velocity) for m in out[-20:])
+    # no twists, but simulated time passes: zero after command_timeout of *sim* time
+    advance(0.5, twist=False)
+    assert not any(out[-1].velocity)
+    # the clock stands still: the loop does not run (no ticks in sim time)
+    n = len(out)
+    probe.spin_for(0.5)
+    assert len(out) - n <= 2

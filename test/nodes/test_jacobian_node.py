@@ -249,3 +249,17 @@ def test_clean_exit_on_sigint_and_sigterm(launch, probe):
         JacobianClient(probe)
         assert node.stop(sig) == 0
         assert 'Traceback' not in node.output()
+
+
+def test_max_rate_throttles_by_stamp(launch, probe):
+    launch('jacobian_node', params={'urdf_path': urdf_path('planar3'), 'max_rate': 10.0})
+    client = JacobianClient(probe)
+    names = ['joint_1', 'joint_2', 'joint_3']
+    client.warm_up(joint_state(names, [0.1, 0.2, 0.3]))
+    for k in range(50):                                      # 50 states 20 ms apart: 1 s of stamps
+        client.pub.publish(joint_state(names, [0.1, 0.2 + 0.001 * k, 0.3], stamp=(100, k * 20_000_000)))
+        probe.spin_for(0.005)
+    probe.spin_for(0.5)
+    stamps = [m.header.stamp.nanosec for m in client.pose]
+    assert 9 <= len(stamps) <= 11, stamps                   # 10 Hz by stamp
+    assert all(b - a >= 100_000_000 for a, b in zip(stamps, stamps[1:]))

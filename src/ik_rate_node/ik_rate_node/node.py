@@ -26,7 +26,8 @@ from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
 from manipulator_node_common.joint_state_input import JointStateInput
 from manipulator_node_common.node_main import main_for
 from manipulator_node_common.parameters import ParameterError, ParameterSet, vector_check
-from manipulator_node_common.robot_model import ModelUnavailable, RobotModelSource, declare_model_parameters
+from manipulator_node_common.robot_model import (ModelRejected, RobotModelSource, check_frame, command_order,
+                                                 declare_model_parameters)
 
 STATUS_LEVEL = {rr.OK: OK, rr.DECELERATE_SINGULARITY: WARN, rr.HALT_SINGULARITY: WARN,
                 rr.JOINT_LIMIT: WARN, rr.VELOCITY_SCALED: OK, rr.COMMAND_TIMEOUT: OK,
@@ -115,38 +116,18 @@ class IkRateNode(Node):
 
     # ------------------------------------------------------------------ model
     def _on_model(self, chain):
-        order = [n for n in self.params['command_joints'] if n]
-        if order and sorted(order) != sorted(chain.variable_names):
-            message = (f"parameter 'command_joints' {order} must list exactly the chain joints "
-                       f"{list(chain.variable_names)}")
-            if self.chain is None and self._from_parameter():
-                raise ModelUnavailable(message)
-            self.reporter.problem('invalid_model', message)
-            return
-        try:
-            chain.resolve_frame(self.params['command_frame'])
-        except FrameError as e:
-            if self.chain is None and self._from_parameter():
-                raise ModelUnavailable(f"parameter 'command_frame': {e}") from None
-            self.reporter.problem('invalid_model', str(e))
-            return
+        order, index = command_order(chain, self.params)
+        check_frame(chain, self.params, 'command_frame')
         previous = self.chain
         self.chain = chain
         try:
             self._build_controller()
         except ValueError as e:
             self.chain = previous
-            if previous is None and self._from_parameter():
-                raise ModelUnavailable(str(e)) from None
-            self.reporter.problem('invalid_model', str(e))
-            return
-        self.order = order or list(chain.variable_names)
-        self.index = [chain.variable_names.index(n) for n in self.order]
+            raise ModelRejected(str(e)) from None
+        self.order, self.index = order, index
         self._q = None
         self.joint_input.set_chain(chain)
-
-    def _from_parameter(self):
-        return bool(self.params['robot_description'] or self.params['urdf_path'])
 
     def _build_controller(self):
         if self.chain is None:

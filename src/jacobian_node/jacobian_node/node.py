@@ -13,7 +13,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import MarkerArray
 
-from manipulator_kinematics import FrameError, forward_kinematics
+from manipulator_kinematics import forward_kinematics
 from manipulator_kinematics.codegen import FastJacobian
 from manipulator_kinematics.singularity import rank_tolerance
 from manipulator_kinematics.spatial import quaternion_from_rotation
@@ -21,8 +21,7 @@ from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
 from manipulator_node_common.joint_state_input import JointStateInput, stamp_seconds
 from manipulator_node_common.node_main import main_for
 from manipulator_node_common.parameters import ParameterSet
-from manipulator_node_common.robot_model import (ModelUnavailable, RobotModelSource,
-                                                 declare_model_parameters)
+from manipulator_node_common.robot_model import RobotModelSource, check_frame, declare_model_parameters
 
 from .ellipsoids import ellipsoid_axes, ellipsoid_marker
 from .layout import JacobianLayout
@@ -62,15 +61,8 @@ class JacobianNode(Node):
 
     # ------------------------------------------------------------------ model
     def _on_model(self, chain):
+        check_frame(chain, self.params, 'reference_frame')
         frame = self.params['reference_frame']
-        try:
-            k, _ = chain.resolve_frame(frame)
-        except FrameError as e:
-            message = f"parameter 'reference_frame': {e}"
-            if self.chain is None and self.model_from_parameter():
-                raise ModelUnavailable(message) from None
-            self.reporter.problem('invalid_model', message)
-            return
         self.chain = chain
         self.fast = FastJacobian(chain)
         self.tcp = np.array(self.params['tcp_offset'], dtype=float)
@@ -85,9 +77,6 @@ class JacobianNode(Node):
         self._sv_layout = [MultiArrayDimension(label='singular_values', size=min(6, n), stride=min(6, n))]
         self.joint_input.set_chain(chain)
         self.reporter.set_status(OK, 'model loaded, waiting for joint states')
-
-    def model_from_parameter(self):
-        return bool(self.params['robot_description'] or self.params['urdf_path'])
 
     # ------------------------------------------------------------------ per joint state
     def _on_joint_state(self, msg, merger):

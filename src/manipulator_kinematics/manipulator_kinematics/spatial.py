@@ -151,3 +151,10 @@ def rotation_from_quaternion(x, y, z, w):
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def rpy_angles_of(R):
+    """(roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention (inverse of
+    :func:`rpy_rotation` away from pitch = +-pi/2)."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    return (math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0]))

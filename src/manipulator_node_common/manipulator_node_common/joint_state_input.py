@@ -1,6 +1,6 @@
 """The ``joint_states`` subscription shared by the nodes: merges messages by name into the chain's
 variables (manipulator_kinematics.JointStateMerger) and reports every refused message."""
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy, HistoryPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from manipulator_kinematics import JointStateMerger

@@ -4,13 +4,38 @@ publishes it. The parameters are the same for all three nodes."""
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from manipulator_kinematics import KinematicsError, chain_from_urdf
+from manipulator_kinematics import FrameError, KinematicsError, chain_from_urdf
 
 from .parameters import vector_check
 
 
 class ModelUnavailable(Exception):
     """The model given by parameter or file cannot be built: the node must exit (one-line reason)."""
+
+
+class ModelRejected(Exception):
+    """Raised by a node's on_model: the chain does not fit the node's parameters (the message
+    names the parameter). The first model from a parameter or file then ends the node; a later one
+    from the topic is reported and the previous model stays."""
+
+
+def check_frame(chain, params, name):
+    """Resolve the frame named by parameter ``name`` in the chain, or raise ModelRejected."""
+    try:
+        return chain.resolve_frame(params[name])
+    except FrameError as e:
+        raise ModelRejected(f"parameter '{name}': {e}") from None
+
+
+def command_order(chain, params, name='command_joints'):
+    """(joint names, index into the chain's variables) for an output ordered by parameter ``name``
+    (chain order when it is empty), or raise ModelRejected."""
+    order = [n for n in params[name] if n]
+    if order and sorted(order) != sorted(chain.variable_names):
+        raise ModelRejected(f"parameter '{name}' {order} must list exactly the chain joints "
+                            f"{list(chain.variable_names)}")
+    order = order or list(chain.variable_names)
+    return order, [chain.variable_names.index(n) for n in order]
 
 
 def declare_model_parameters(params):
@@ -58,11 +83,18 @@ class RobotModelSource:
         return chain_from_urdf(urdf, self._params['base_link'] or None, self._params['tip_link'] or None)
 
     def _install(self, chain):
+        try:
+            self._on_model(chain)
+        except ModelRejected as e:
+            if self.chain is None and self.source != 'topic robot_description':
+                raise ModelUnavailable(f'{self.source}: {e}') from None
+            kept = ' (keeping the previous model)' if self.chain is not None else ''
+            self._reporter.problem('invalid_model', f'{self.source}: {e}{kept}')
+            return
         self.chain = chain
         self._node.get_logger().info(
             f"model from {self.source}: {chain.base_link} -> {chain.tip_link}, joints "
             f"{list(chain.variable_names)}")
-        self._on_model(chain)
 
     def _on_description(self, msg):
         try:

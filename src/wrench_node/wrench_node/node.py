@@ -26,7 +26,8 @@ from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
 from manipulator_node_common.joint_state_input import JointStateInput
 from manipulator_node_common.node_main import main_for
 from manipulator_node_common.parameters import ParameterSet, vector_check
-from manipulator_node_common.robot_model import ModelUnavailable, RobotModelSource, declare_model_parameters
+from manipulator_node_common.robot_model import (RobotModelSource, check_frame, command_order,
+                                                 declare_model_parameters)
 
 AXES = ('fx', 'fy', 'fz', 'nx', 'ny', 'nz')
 
@@ -71,25 +72,11 @@ class WrenchNode(Node):
         self.model = RobotModelSource(self, p, self.reporter, self._on_model)
 
     def _on_model(self, chain):
-        order = [n for n in self.params['command_joints'] if n]
-        problem = None
-        if order and sorted(order) != sorted(chain.variable_names):
-            problem = (f"parameter 'command_joints' {order} must list exactly the chain joints "
-                       f"{list(chain.variable_names)}")
+        self.order, self.index = command_order(chain, self.params)
         for name in ('wrench_frame', 'estimate_frame'):
-            try:
-                chain.resolve_frame(self.params[name])
-            except FrameError as e:
-                problem = f"parameter '{name}': {e}"
-        if problem:
-            if self.chain is None and (self.params['robot_description'] or self.params['urdf_path']):
-                raise ModelUnavailable(problem)
-            self.reporter.problem('invalid_model', problem)
-            return
+            check_frame(chain, self.params, name)
         self.chain = chain
         self.tcp = np.array(self.params['tcp_offset'], dtype=float)
-        self.order = order or list(chain.variable_names)
-        self.index = [chain.variable_names.index(n) for n in self.order]
         self._wrench = None
         self.joint_input.set_chain(chain)
         self.reporter.set_status(OK, 'model loaded, waiting for joint states')
