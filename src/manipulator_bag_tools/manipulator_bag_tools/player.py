@@ -90,6 +90,17 @@ class BagPlayer:
             self.published[msg.topic] += 1
         return dict(self.published)
 
+    def wait_for_acks(self, timeout=5.0):
+        """Block until every reliable subscriber has acknowledged every sample (so exiting right
+        after playback loses nothing); True if all were acknowledged in time."""
+        from rclpy.duration import Duration
+        from rclpy.qos import ReliabilityPolicy
+        ok = True
+        for pub in self.publishers.values():
+            if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
+                ok &= pub.wait_for_all_acked(Duration(seconds=timeout))
+        return ok
+
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog='bag_play', description=__doc__.split('\n')[0])
@@ -121,6 +132,8 @@ def main(argv=None):
                                                                     args.wait_topics):
             node.get_logger().warning('not every topic has its subscribers; playing anyway')
         counts = player.play(args.rate, lambda: stop['now'])
+        if not player.wait_for_acks():
+            node.get_logger().warning('some subscribers did not acknowledge every message within 5 s')
         end = time.monotonic() + args.linger
         while time.monotonic() < end and not stop['now']:
             time.sleep(0.02)
