@@ -9,7 +9,6 @@ lingers). ``--fast`` publishes back to back on KEEP_ALL reliable publishers, so 
 by the subscribers. Topics whose message package is not installed are skipped with a warning.
 """
 import argparse
-import signal
 import sys
 import time
 
@@ -17,7 +16,7 @@ import rclpy
 from rclpy.qos import HistoryPolicy
 
 from .bagfile import message_class, qos_from_yaml, read_messages, read_topics
-from .dds import confine_dds
+from .cli import start_node
 
 
 def parse_remaps(items):
@@ -119,13 +118,7 @@ def main(argv=None):
     args, _ros = ap.parse_known_args(argv)
     if args.rate <= 0:
         ap.error('--rate must be > 0')
-    if args.confine_dds:
-        confine_dds()
-    rclpy.init(args=_ros, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stop = {'now': False}
-    signal.signal(signal.SIGINT, lambda *a: stop.update(now=True))
-    signal.signal(signal.SIGTERM, lambda *a: stop.update(now=True))
-    node = rclpy.create_node('bag_player')
+    node, stop = start_node('bag_player', _ros, args.confine_dds)
     try:
         player = BagPlayer(node, args.bag, args.topics, parse_remaps(args.remap), args.fast)
         if args.wait_for_subscribers and not player.wait_for_subscribers(args.wait_for_subscribers, args.wait_timeout,

@@ -8,7 +8,6 @@ Ctrl-C / SIGTERM, ``--duration`` or ``--count`` stop it; the file is always clos
 every message received before the stop written.
 """
 import argparse
-import signal
 import sys
 import time
 
@@ -16,7 +15,7 @@ import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .bagfile import BagWriter, Topic, message_class, qos_to_yaml
-from .dds import confine_dds
+from .cli import start_node
 
 
 class BagRecorder:
@@ -77,13 +76,7 @@ def main(argv=None):
     ap.add_argument('--count', type=int, default=0, help='stop after this many messages (0: never)')
     ap.add_argument('--confine-dds', action='store_true', help='use the shared-memory-only DDS profile')
     args, ros_args = ap.parse_known_args(argv)
-    if args.confine_dds:
-        confine_dds()
-    rclpy.init(args=ros_args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stop = {'now': False}
-    signal.signal(signal.SIGINT, lambda *a: stop.update(now=True))
-    signal.signal(signal.SIGTERM, lambda *a: stop.update(now=True))
-    node = rclpy.create_node('bag_recorder')
+    node, stop = start_node('bag_recorder', ros_args, args.confine_dds)
     recorder = BagRecorder(node, args.output, args.topics)
     print(f'recording {args.topics} to {args.output}', flush=True)
     start = time.monotonic()
