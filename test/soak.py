@@ -87,9 +87,8 @@ def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
                 break
             due = t0 + k * period
             if due > now:
-                time.sleep(max(0.0, due - now - 0.0002))
-                while time.monotonic() < due:
-                    pass
+                # sleep, never spin: a busy-waiting driver takes a core from the nodes it measures
+                time.sleep(due - now)
             t = k * period
             q = q_mid + 0.3 * np.sin(0.5 * t + np.arange(6))
             msg = JointState(name=names, position=q.tolist(), velocity=(0.15 * np.cos(0.5 * t + np.arange(6))).tolist())
