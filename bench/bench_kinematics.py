@@ -54,14 +54,18 @@ def kernels(name, number, repeats, rows):
     qd = rng.uniform(-1, 1, chain.dof)
     F = rng.normal(size=6)
     ctl = rr.ResolvedRateController(chain, rr.ControllerConfig(solver=SolverConfig('adaptive_dls')))
+    # the same cycle through the general solver (full SVD, null-space projector, unit joint weights)
+    ctl_general = rr.ResolvedRateController(chain, rr.ControllerConfig(
+        solver=SolverConfig('adaptive_dls'), weighting='joint', joint_weights=(1.0,) * chain.dof))
     q_nominal = NOMINAL[name]        # a well-conditioned pose: the cycle's common case
     twist = np.array([0.05, 0.0, 0.02, 0.0, 0.1, 0.0])
     ops = {
         'jacobian base axes': (lambda: fast.jacobian(q), lambda: mk.jacobian_base(chain, q)),
         'jacobian tip axes': (lambda: fast.jacobian_tip(q), lambda: mk.jacobian_tip(chain, q)),
-        'Jdot qdot': (None, lambda: mk.jacobian_derivative_times_rate(chain, q, qd)),
-        'gravity torques': (None, lambda: gravity_torques(chain, q)),
-        'control cycle (J, adaptive DLS, limits)': (None, lambda: ctl.step(q_nominal, twist, 0.01)),
+        'Jdot qdot': (lambda: fast.bias_acceleration(q, qd), lambda: mk.jacobian_derivative_times_rate(chain, q, qd)),
+        'gravity torques': (lambda: fast.gravity_torques(q), lambda: gravity_torques(chain, q)),
+        'control cycle (J, adaptive DLS, limits)': (lambda: ctl.step(q_nominal, twist, 0.01),
+                                                    lambda: ctl_general.step(q_nominal, twist, 0.01)),
         'J^T F': (lambda: fast.jacobian(q).T @ F, lambda: mk.joint_torques_from_wrench(chain, q, F)),
     }
     peers = {}
@@ -75,6 +79,14 @@ def kernels(name, number, repeats, rows):
         vp[idx] = qd
         assert np.allclose(pin.computeFrameJacobian(model, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)[:, idx],
                            mk.jacobian_base(chain, q), atol=1e-10), 'pinocchio disagrees: check the model'
+
+        pin.forwardKinematics(model, data, qp, vp, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        a = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        assert np.allclose(np.concatenate((a.linear, a.angular)), fast.bias_acceleration(q, qd), atol=1e-9), \
+            'pinocchio disagrees on J_dot q_dot'
+        assert np.allclose(pin.computeGeneralizedGravity(model, data, qp)[idx], fast.gravity_torques(q), atol=1e-9), \
+            'pinocchio disagrees on the gravity torques'
 
         def pin_jdot():
             pin.forwardKinematics(model, data, qp, vp, np.zeros(model.nv))

@@ -25,7 +25,7 @@ from manipulator_bag_tools.dds import confine_dds  # noqa: E402
 confine_dds()
 
 import rclpy  # noqa: E402
-from geometry_msgs.msg import TwistStamped, WrenchStamped  # noqa: E402
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped  # noqa: E402
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -47,6 +47,42 @@ def rss_mb(pid):
     except OSError:
         return math.nan
     return math.nan
+
+
+def cpu_seconds(pid):
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _handshake(node, js_pub, chain, timeout=30.0):
+    """Joint states every 20 ms until jacobian_node and wrench_node have each answered one sent
+    after their outputs matched: every node has its model and its whole path is live before the
+    measured stream starts (these states are not counted)."""
+    answered = set()
+    subs = [node.create_subscription(cls, topic, lambda m, t=topic: answered.add(t), 10)
+            for cls, topic in ((PoseStamped, STAMPED_OUTPUTS[0]), (JointState, STAMPED_OUTPUTS[1]))]
+    end = time.monotonic() + timeout
+    try:
+        while len(answered) < len(subs):
+            assert time.monotonic() < end, f'no answer from {set(STAMPED_OUTPUTS) - answered}'
+            js_pub.publish(JointState(name=list(chain.variable_names), position=[0.1] * chain.dof))
+            rclpy.spin_once(node, timeout_sec=0.02)
+    finally:
+        for sub in subs:
+            node.destroy_subscription(sub)
+    answered.clear()
+
+
+def _ranges(indices):
+    """[3, 4, 5, 9] -> '3-5, 9' (which joint states, by send index, got no output)."""
+    out = []
+    for i in indices:
+        if out and out[-1][1] == i - 1:
+            out[-1][1] = i
+        else:
+            out.append([i, i])
+    return ', '.join(f'{a}-{b}' if b > a else f'{a}' for a, b in out[:20]) + (' ...' if len(out) > 20 else '')
 
 
 def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
@@ -73,10 +109,12 @@ def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
                 js_pub.get_subscription_count() < 3:
             assert time.monotonic() < end, 'the nodes did not come up'
             rclpy.spin_once(node, timeout_sec=0.05)
+        _handshake(node, js_pub, chain)
         names = list(chain.variable_names)
         q_mid = np.array([0.3, -1.3, 1.6, -1.6, -1.5, 0.2])
         sent = []          # (send time ns) of each joint state, its stamp
         rss = {p.package: [] for p in nodes}
+        cpu0 = {p.package: cpu_seconds(p.proc.pid) for p in procs}
         t0 = time.monotonic()
         period = 1.0 / rate
         k = 0
@@ -111,6 +149,8 @@ def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
                 next_rss += 1.0
             k += 1
         time.sleep(1.0)
+        wall = time.monotonic() - t0
+        cpu = {p.package: 100.0 * (cpu_seconds(p.proc.pid) - cpu0[p.package]) / wall for p in procs}
         alive = {p.package: p.alive() for p in nodes}
         recorder.stop()
     finally:
@@ -124,13 +164,15 @@ def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
         msg = deserialize_message(m.data, types[m.topic])
         by_topic[m.topic][msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = m.log_time
     sent_arr = np.array(sent)
-    report = {'sent': len(sent), 'alive': alive, 'windows': [], 'rss': rss}
+    report = {'sent': len(sent), 'alive': alive, 'windows': [], 'rss': rss, 'cpu_percent': cpu}
     n_windows = max(1, int(math.ceil(seconds / window)))
     t_first = sent_arr[0]
     for topic in STAMPED_OUTPUTS:
         got = by_topic[topic]
         lat = np.array([got[s] - s for s in sent if s in got]) / 1e3
-        report[f'drops {topic}'] = len(sent) - len(got)
+        missing = [i for i, s in enumerate(sent) if s not in got]
+        report[f'drops {topic}'] = len(missing)
+        report[f'dropped {topic}'] = _ranges(missing)
         report[f'latency {topic}'] = (np.percentile(lat, [50, 90, 99]) if len(lat) else [math.nan] * 3)
         for w in range(n_windows):
             lo, hi = t_first + w * window * 1e9, t_first + (w + 1) * window * 1e9
@@ -139,7 +181,7 @@ def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
             if topic == STAMPED_OUTPUTS[0]:
                 report['windows'].append({'t': w * window, 'inputs': len(in_w)})
             row = report['windows'][w]
-            row[f'{topic} drops'] = len(in_w) - len(lw)
+            row[f'{topic} drops'] = sum(1 for s in in_w if s not in got)
             row[f'{topic} p50/p90/p99 us'] = tuple(int(x) for x in np.percentile(lw, [50, 90, 99])) if len(lw) else None
     growth = {}
     for name, samples in rss.items():
@@ -151,11 +193,14 @@ def run(seconds=600.0, rate=1000.0, window=10.0, log=print):
         log('  ' + ', '.join(f'{k} {v}' for k, v in row.items()))
     for topic in STAMPED_OUTPUTS:
         p = report[f'latency {topic}']
+        if report[f'drops {topic}']:
+            log(f"  {topic}: no output for joint states {report[f'dropped {topic}']}")
         log(f'  {topic}: drops {report[f"drops {topic}"]}, latency p50 {p[0]:.0f} us, p90 {p[1]:.0f} us, p99 {p[2]:.0f} us')
     log('  RSS (MB) start -> end: ' + ', '.join(f'{n} {s[0][1]:.1f} -> {s[-1][1]:.1f} (growth after warm-up '
                                                  f'{growth[n]:+.2f})' for n, s in rss.items() if s))
     report['passed'] = (all(alive.values()) and all(report[f'drops {t}'] == 0 for t in STAMPED_OUTPUTS)
                         and all(g < 5.0 for g in growth.values()))
+    log('  CPU % (of one core) over the run: ' + ', '.join(f'{n} {c:.0f}' for n, c in cpu.items()))
     log(f"  alive {alive}; passed {report['passed']}")
     return report
 

@@ -6,6 +6,7 @@ import pytest
 import manipulator_kinematics as mk
 from manipulator_kinematics import robots
 from manipulator_kinematics.codegen import FastJacobian
+from manipulator_kinematics.dynamics import gravity_torques
 
 from test_model_errors import MIXED
 from test_puma560 import PUMA
@@ -34,3 +35,7 @@ def test_fast_path_equals_reference(name, chain):
         np.testing.assert_allclose(p, poses.point(tcp), atol=1e-14)
         np.testing.assert_allclose(fast.jacobian(list(q), tuple(tcp)), J)
         np.testing.assert_allclose(fast.jacobian_tip(q, tuple(tcp)), mk.jacobian_tip(chain, q, tcp), atol=1e-13)
+        qd = rng.uniform(-1, 1, chain.dof)
+        np.testing.assert_allclose(fast.bias_acceleration(q, qd, tuple(tcp)),
+                                   mk.jacobian_derivative_times_rate(chain, q, qd, 'base', tcp), atol=1e-12)
+        np.testing.assert_allclose(fast.gravity_torques(q), gravity_torques(chain, q), atol=1e-11)

@@ -9,8 +9,9 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 import manipulator_kinematics as mk
 from manipulator_kinematics import resolved_rate as rr
-from manipulator_kinematics.chain import PRISMATIC, REVOLUTE, Joint, SerialChain
+from manipulator_kinematics.chain import PRISMATIC, REVOLUTE, Inertial, Joint, SerialChain
 from manipulator_kinematics.codegen import FastJacobian
+from manipulator_kinematics.dynamics import potential_energy
 from manipulator_kinematics.solvers import SolverConfig, solve
 from manipulator_kinematics.spatial import (axis_angle_rotation, inverse_transform, transform,
                                             twist_transform, wrench_transform)
@@ -40,7 +41,8 @@ def chains(draw, max_joints=20):
     frames = {'base': (-1, np.eye(4))}
     frames.update({f'l{k}': (k, np.eye(4)) for k in range(n)})
     frames['tool'] = (n - 1, tip)
-    chain = SerialChain('base', 'tool', joints, tip, frames)
+    inertials = [Inertial(float(rng.uniform(0.0, 3.0)), rng.uniform(-0.2, 0.2, 3)) for _ in range(n)]
+    chain = SerialChain('base', 'tool', joints, tip, frames, inertials=inertials)
     q = rng.uniform(-1.5, 1.5, n)
     return chain, q, rng
 
@@ -55,6 +57,26 @@ def test_three_methods_and_generated_code_agree(data):
     np.testing.assert_allclose(J_prop, J, atol=1e-10)
     np.testing.assert_allclose(mk.jacobian_finite_difference(chain, q, 'tip', tcp), J, atol=1e-7)
     np.testing.assert_allclose(FastJacobian(chain).jacobian_tip(q, tuple(tcp)), J, atol=1e-10)
+
+
+@SETTINGS
+@given(chains())
+def test_generated_bias_acceleration_and_gravity_equal_finite_differences(data):
+    """J_dot q_dot = d/dt (J(q + t q_dot) q_dot) at t = 0 and tau_g = dV/dq, both by central
+    differences of the numpy reference (the generated kernels share no code with those)."""
+    chain, q, rng = data
+    tcp = rng.uniform(-0.1, 0.1, 3)
+    qd = rng.uniform(-1.0, 1.0, chain.dof)
+    fast = FastJacobian(chain)
+    h = 1e-6
+    numeric = (mk.jacobian_base(chain, q + h * qd, tcp) - mk.jacobian_base(chain, q - h * qd, tcp)) @ qd / (2 * h)
+    np.testing.assert_allclose(fast.bias_acceleration(q, qd, tuple(tcp)), numeric, atol=1e-6)
+    np.testing.assert_allclose(fast.bias_acceleration(q, qd, tuple(tcp)),
+                               mk.jacobian_derivative_times_rate(chain, q, qd, 'base', tcp), atol=1e-10)
+    g = tuple(rng.normal(size=3) * 9.81)
+    grad = np.array([(potential_energy(chain, q + h * e, g) - potential_energy(chain, q - h * e, g)) / (2 * h)
+                     for e in np.eye(chain.dof)])
+    np.testing.assert_allclose(fast.gravity_torques(q, g), grad, atol=1e-6)
 
 
 @SETTINGS
@@ -87,7 +109,12 @@ def test_solvers_reach_the_twist_where_rank_allows_and_respect_limits(data, solv
     s = np.linalg.svd(J, compute_uv=False)
     sol = solve(J, v, SolverConfig(solver, damping=1e-6, lambda_max=0.1, epsilon=1e-9))
     assert np.all(np.isfinite(sol.q_dot))
-    if chain.dof >= 6 and s[-1] > 1e-3:
+    if sol.damping_squared > 1e-9:
+        # damping active (adaptive_dls below epsilon): q_dot minimises |J q_dot - v|^2 + l^2 |q_dot|^2,
+        # i.e. it solves the normal equations (J^T J + l^2 I) q_dot = J^T v
+        np.testing.assert_allclose((J.T @ J + sol.damping_squared * np.eye(chain.dof)) @ sol.q_dot, J.T @ v,
+                                   atol=1e-9)
+    elif chain.dof >= 6 and s[-1] > 1e-3:
         np.testing.assert_allclose(J @ sol.q_dot, v, atol=1e-6)         # full row rank: exact
     else:
         # least squares: what is left of v is orthogonal to the directions J reaches

@@ -4,19 +4,20 @@ Subscribes ``joint_states``; publishes ``~/jacobian``, ``~/pose``, ``~/twist``,
 ``~/manipulability``, ``~/singular_values``, ``~/ellipsoids`` and ``/diagnostics``.
 See README.md for the topic and parameter tables and layout.py for the Jacobian layout.
 """
+from array import array
 import math
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 from visualization_msgs.msg import MarkerArray
 
 from manipulator_kinematics import forward_kinematics
 from manipulator_kinematics.codegen import FastJacobian
 from manipulator_kinematics.singularity import rank_tolerance
-from manipulator_kinematics.spatial import quaternion_from_rotation
+from manipulator_kinematics.spatial import quaternion_from_rotation_flat
 from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
 from manipulator_node_common.joint_state_input import JointStateInput, stamp_seconds
 from manipulator_node_common.node_main import main_for
@@ -55,6 +56,8 @@ class JacobianNode(Node):
         self.reporter = ProblemReporter(self)
         self.reporter.set_status(ERROR, 'no robot model yet')
         self.chain = None
+        self._last_jacobian_base = None
+        self._singularity_cache = (None, None)
         self._last_output_stamp = -math.inf
         self.joint_input = JointStateInput(self, self.reporter, self._on_joint_state)
         self.model = RobotModelSource(self, p, self.reporter, self._on_model)
@@ -69,86 +72,111 @@ class JacobianNode(Node):
         self._tcp_list = tuple(float(x) for x in self.tcp)
         self.frame_name = {'base': chain.base_link, 'tip': chain.tip_link}.get(frame, frame)
         self.layout = JacobianLayout(self.frame_name, chain.tip_link, tuple(self.tcp), chain.variable_names)
-        self._jacobian_msg = Float64MultiArray()
         n = chain.dof
+        # the outgoing messages are built once and refilled per joint state (publish copies them)
+        self._jacobian_msg = Float64MultiArray()
         self._jacobian_msg.layout.dim = [
             MultiArrayDimension(label=self.layout.row_label(), size=6, stride=6 * n),
             MultiArrayDimension(label=self.layout.col_label(), size=n, stride=n)]
-        self._sv_layout = [MultiArrayDimension(label='singular_values', size=min(6, n), stride=min(6, n))]
+        self._sv_msg = Float64MultiArray(layout=MultiArrayLayout(dim=[
+            MultiArrayDimension(label='singular_values', size=min(6, n), stride=min(6, n))]))
+        self._pose_msg = PoseStamped()
+        self._pose_msg.header.frame_id = chain.base_link
+        self._twist_msg = TwistStamped()
+        self._twist_msg.header.frame_id = self.frame_name
+        self._w_msg = Float64()
         self.joint_input.set_chain(chain)
         self.reporter.set_status(OK, 'model loaded, waiting for joint states')
 
     # ------------------------------------------------------------------ per joint state
     def _on_joint_state(self, msg, merger):
+        """One output set per accepted joint state, the Jacobian first (it is what most readers
+        wait for); the SVD and the other outputs follow."""
         stamp_s = stamp_seconds(msg.header.stamp)
         max_rate = self.params['max_rate']
         if max_rate > 0.0 and stamp_s and stamp_s - self._last_output_stamp < 1.0 / max_rate:
             return
         self._last_output_stamp = stamp_s
         chain = self.chain
-        q = merger.positions.copy()
-        J_base, R_tip, point = self.fast(q, self._tcp_list)
+        q = merger.positions.tolist()
+        J_flat, R_flat, point = self.fast.evaluate(q, self._tcp_list)
+        J_base = np.array(J_flat).reshape(6, chain.dof)
         if self.frame_name == chain.base_link:
             J = J_base
         else:
-            R = R_tip if self.frame_name == chain.tip_link else \
-                forward_kinematics(chain, q).frame(self.frame_name)[:3, :3]
+            R = np.array(R_flat).reshape(3, 3) if self.frame_name == chain.tip_link else \
+                forward_kinematics(chain, np.array(q)).frame(self.frame_name)[:3, :3]
             J = np.vstack((R.T @ J_base[:3], R.T @ J_base[3:]))
-        s = np.linalg.svd(J_base, compute_uv=False)
-        w = float(np.prod(s))
-        tol = rank_tolerance(J_base, s)
-        rank = int(np.sum(s > tol))
-        cond = float(s[0] / s[-1]) if s[-1] > tol else math.inf
-        if not (np.all(np.isfinite(J)) and math.isfinite(w)):
-            self.reporter.problem('non_finite', 'the Jacobian is not finite for joint positions '
-                                  f'{q.tolist()}; nothing published')
+        if not np.isfinite(J).all():
+            self.reporter.problem('non_finite', f'the Jacobian is not finite for joint positions {q}; '
+                                  'nothing published')
             return
         header_stamp = msg.header.stamp
 
         jm = self._jacobian_msg
-        jm.data = J.ravel().tolist()
+        data = array('d')
+        data.frombytes(J.tobytes())
+        jm.data = data
         self.pub_jacobian.publish(jm)
 
-        pose = PoseStamped()
-        pose.header.stamp = header_stamp
-        pose.header.frame_id = chain.base_link
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in point)
-        qx, qy, qz, qw = quaternion_from_rotation(R_tip)
-        o = pose.pose.orientation
-        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
-        self.pub_pose.publish(pose)
+        if self.pub_pose.get_subscription_count():
+            pose = self._pose_msg
+            pose.header.stamp = header_stamp
+            position = pose.pose.position
+            position.x, position.y, position.z = point
+            o = pose.pose.orientation
+            o.x, o.y, o.z, o.w = quaternion_from_rotation_flat(R_flat)
+            self.pub_pose.publish(pose)
 
-        v = J @ merger.velocities if merger.has_velocities() else None
-        if v is not None and not np.all(np.isfinite(v)):
-            self.reporter.problem('non_finite', 'the twist J q_dot overflows for joint velocities '
-                                  f'{merger.velocities.tolist()}; no twist published')
-            v = None
-        if v is not None:
-            tw = TwistStamped()
-            tw.header.stamp = header_stamp
-            tw.header.frame_id = self.frame_name
-            tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z = (float(x) for x in v[:3])
-            tw.twist.angular.x, tw.twist.angular.y, tw.twist.angular.z = (float(x) for x in v[3:])
-            self.pub_twist.publish(tw)
+        if merger.has_velocities() and self.pub_twist.get_subscription_count():
+            v = J @ merger.velocities
+            if np.isfinite(v).all():
+                tw = self._twist_msg
+                tw.header.stamp = header_stamp
+                lin, ang = tw.twist.linear, tw.twist.angular
+                lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = v.tolist()
+                self.pub_twist.publish(tw)
+            else:
+                self.reporter.problem('non_finite', 'the twist J q_dot overflows for joint velocities '
+                                      f'{merger.velocities.tolist()}; no twist published')
 
-        self.pub_w.publish(Float64(data=w))
-        self.pub_sv.publish(Float64MultiArray(data=s.tolist(), layout=self._sv_layout_msg()))
+        ellipsoids = self.params['publish_ellipsoids'] and self.pub_ellipsoids.get_subscription_count()
+        if self.pub_w.get_subscription_count() or self.pub_sv.get_subscription_count() or ellipsoids:
+            s_list = np.linalg.svd(J_base, compute_uv=False).tolist()
+            wm = self._w_msg
+            wm.data = math.prod(s_list)
+            self.pub_w.publish(wm)
+            sv = self._sv_msg
+            sv.data = s_list
+            self.pub_sv.publish(sv)
+            if ellipsoids:
+                self._publish_ellipsoids(header_stamp, np.array(point), J_base[:3])
+        self._last_jacobian_base = J_base
+        # /diagnostics (about 1 Hz) describes the latest Jacobian; its SVD is taken then
+        self.reporter.set_status_source(self._status)
 
-        if self.params['publish_ellipsoids']:
-            self._publish_ellipsoids(header_stamp, point, J_base[:3])
+    def _singularity(self):
+        """(singular values, manipulability, condition number, rank) of the latest J_base, cached."""
+        J = self._last_jacobian_base
+        if self._singularity_cache[0] is not J:
+            s = np.linalg.svd(J, compute_uv=False)
+            tol = rank_tolerance(J, s)
+            s_list = s.tolist()
+            cond = s_list[0] / s_list[-1] if s_list[-1] > tol else math.inf
+            self._singularity_cache = (J, (s_list, math.prod(s_list), cond, sum(1 for x in s_list if x > tol)))
+        return self._singularity_cache[1]
 
-        level = WARN if cond > self.params['singularity_warn_threshold'] else OK
-        text = ('near a singularity: condition number %.4g above %.4g' %
-                (cond, self.params['singularity_warn_threshold'])) if level == WARN else 'ok'
-        self.reporter.set_status(level, text, {
-            'singular_values': ' '.join(f'{x:.6g}' for x in s), 'manipulability': f'{w:.6g}',
+    def _status(self):
+        s_list, w, cond, rank = self._singularity()
+        threshold = self.params['singularity_warn_threshold']
+        level, text = OK, 'ok'
+        if cond > threshold:
+            level, text = WARN, 'near a singularity: condition number %.4g above %.4g' % (cond, threshold)
+        return level, text, {
+            'singular_values': ' '.join(f'{x:.6g}' for x in s_list), 'manipulability': f'{w:.6g}',
             'condition_number': f'{cond:.6g}', 'rank': str(rank),
             'joint_states_accepted': str(self.joint_input.accepted),
-            'joint_states_refused': str(self.joint_input.refused)})
-
-    def _sv_layout_msg(self):
-        from std_msgs.msg import MultiArrayLayout
-        return MultiArrayLayout(dim=self._sv_layout)
+            'joint_states_refused': str(self.joint_input.refused)}
 
     def _publish_ellipsoids(self, stamp, point, J_linear):
         U, sigma = ellipsoid_axes(J_linear)

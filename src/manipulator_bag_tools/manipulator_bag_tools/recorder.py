@@ -15,7 +15,7 @@ import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .bagfile import BagWriter, Topic, message_class, qos_to_yaml
-from .cli import start_node
+from .cli import executor_for, start_node
 
 
 class BagRecorder:
@@ -78,6 +78,7 @@ def main(argv=None):
     args, ros_args = ap.parse_known_args(argv)
     node, stop = start_node('bag_recorder', ros_args, args.confine_dds)
     recorder = BagRecorder(node, args.output, args.topics)
+    executor = executor_for(node)
     print(f'recording {args.topics} to {args.output}', flush=True)
     start = time.monotonic()
     last_poll = 0.0
@@ -88,7 +89,7 @@ def main(argv=None):
                 for name in recorder.newly_matched():
                     print(f'matched {name}', flush=True)
                 last_poll = time.monotonic()
-            rclpy.spin_once(node, timeout_sec=0.02)
+            executor.spin_once(timeout_sec=0.02)
             if args.duration and time.monotonic() - start >= args.duration:
                 break
             if args.count and recorder.count >= args.count:
@@ -96,9 +97,10 @@ def main(argv=None):
         # drain what has already arrived
         end = time.monotonic() + 0.2
         while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.01)
+            executor.spin_once(timeout_sec=0.01)
     finally:
         recorder.close()
+        executor.shutdown()
         print('recorded ' + ', '.join(f'{t}: {n}' for t, n in sorted(recorder.writer.counts.items())), flush=True)
         node.destroy_node()
         rclpy.shutdown()

@@ -18,7 +18,7 @@ import numpy as np
 from .codegen import FastJacobian
 from .dynamics import mass_matrix
 from .nullspace import objective_velocity
-from .solvers import SolverConfig, solve
+from .solvers import SolverConfig, solve, solve_task
 
 # Status codes (stable: ik_rate_node publishes them on ~/status).
 OK = 0
@@ -83,6 +83,13 @@ class ResolvedRateController:
         self._tcp_list = tuple(float(x) for x in self.tcp)
         self._fast = FastJacobian(chain)
         self.vel_limits = chain.velocity_limits * self.config.velocity_scale
+        # the safety stages run on Python floats (a handful of joints: cheaper than numpy calls)
+        self._vel_limits = self.vel_limits.tolist()
+        self._upper = chain.upper_limits.tolist()
+        self._lower = chain.lower_limits.tolist()
+        self._all_rows = bool(self.mask.all())
+        self._plain = (self.config.weighting == 'none' and
+                       (self.config.nullspace_objective == 'none' or self.config.nullspace_gain == 0.0))
 
     def reset(self):
         self._halted = False
@@ -103,7 +110,13 @@ class ResolvedRateController:
     def raw_velocity(self, q, twist_base):
         """q_dot before the safety stages (for tests and diagnostics)."""
         cfg = self.config
-        J = self.jacobian(q)[self.mask]
+        J = self.jacobian(q)
+        if not self._all_rows:
+            J = J[self.mask]
+        if self._plain:
+            v = np.asarray(twist_base, dtype=float)
+            q_dot, s, _ = solve_task(J, v if self._all_rows else v[self.mask], cfg.solver)
+            return q_dot, (float(s[0] / s[-1]) if s[-1] > 1e-12 else math.inf)
         z = None
         if cfg.nullspace_objective != 'none' and cfg.nullspace_gain != 0.0:
             z = cfg.nullspace_gain * objective_velocity(cfg.nullspace_objective, self.chain, q,
@@ -119,9 +132,12 @@ class ResolvedRateController:
         """Joint velocities for the base-axes twist [v; w] of the control point, and the status."""
         cfg = self.config
         q = np.asarray(q, dtype=float)
-        with np.errstate(over='ignore', invalid='ignore'):
+        if self._plain and max(map(abs, twist_base)) < 1e150:    # cannot overflow: no errstate needed
             q_dot, cond = self.raw_velocity(q, twist_base)
-        if not np.all(np.isfinite(q_dot)):       # e.g. a finite but absurd twist overflowed
+        else:
+            with np.errstate(over='ignore', invalid='ignore'):
+                q_dot, cond = self.raw_velocity(q, twist_base)
+        if not np.isfinite(q_dot).all():       # e.g. a finite but absurd twist overflowed
             return StepResult(np.zeros(self.chain.dof), INVALID_INPUT, cond, 0.0, (INVALID_INPUT,))
         flags = []
         scale = 1.0
@@ -142,28 +158,31 @@ class ResolvedRateController:
             elif cond > cfg.slowdown_threshold:
                 scale = (cfg.stop_threshold - cond) / (cfg.stop_threshold - cfg.slowdown_threshold)
                 flags.append(DECELERATE_SINGULARITY)
-        q_dot = q_dot * scale
-        # --- position limits
+        # --- position limits, then velocity limits (one factor for all joints)
         margin = cfg.joint_limit_margin
-        near_hi = (q >= self.chain.upper_limits - margin) & (q_dot > 0)
-        near_lo = (q <= self.chain.lower_limits + margin) & (q_dot < 0)
-        blocked = near_hi | near_lo
-        limited = tuple(self.chain.variable_names[i] for i in np.flatnonzero(blocked))
-        if blocked.any():
+        qd = [x * scale for x in q_dot.tolist()]
+        ql = q.tolist()
+        upper, lower = self._upper, self._lower
+        blocked = [i for i, (x, v) in enumerate(zip(ql, qd))
+                   if (v > 0.0 and x >= upper[i] - margin) or (v < 0.0 and x <= lower[i] + margin)]
+        limited = tuple(self.chain.variable_names[i] for i in blocked)
+        if blocked:
             flags.append(JOINT_LIMIT)
             if cfg.halt_all_on_limit:
-                q_dot = np.zeros_like(q_dot)
+                qd = [0.0] * len(qd)
             else:
-                q_dot = np.where(blocked, 0.0, q_dot)
-        # --- velocity limits: one factor for all joints
-        with np.errstate(divide='ignore', invalid='ignore'):
-            ratios = np.where(np.abs(q_dot) > 0, self.vel_limits / np.abs(q_dot), np.inf)
-        factor = float(min(1.0, ratios.min())) if ratios.size else 1.0
+                for i in blocked:
+                    qd[i] = 0.0
+        factor = 1.0
+        for v, lim in zip(qd, self._vel_limits):
+            if v != 0.0 and abs(v) * factor > lim:
+                factor = lim / abs(v)
         if factor < 1.0:
-            q_dot = q_dot * factor
+            qd = [v * factor for v in qd]
             flags.append(VELOCITY_SCALED)
-        if not np.all(np.isfinite(q_dot)):
-            return StepResult(np.zeros_like(q_dot), INVALID_INPUT, cond, 0.0, (INVALID_INPUT,))
+        if not all(map(math.isfinite, qd)):
+            return StepResult(np.zeros(self.chain.dof), INVALID_INPUT, cond, 0.0, (INVALID_INPUT,))
+        q_dot = np.array(qd)
         order = [HALT_SINGULARITY, JOINT_LIMIT, DECELERATE_SINGULARITY, VELOCITY_SCALED]
         flags.sort(key=order.index)
         status = flags[0] if flags else OK

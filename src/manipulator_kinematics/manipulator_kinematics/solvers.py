@@ -48,6 +48,36 @@ class Solution:
     nullspace: np.ndarray            # n x n projector N_W
 
 
+def inverse_gains(s, config):
+    """The gains g_i with q_dot = sum g_i (u_i . v) v_i for the singular values s (descending):
+    pinv 1/sigma above the cutoff (else 0), dls sigma / (sigma^2 + lambda^2), adaptive_dls the
+    same with the adaptive lambda^2. Returns (g, lambda^2)."""
+    solver = config.solver
+    if solver == 'pinv':
+        lam2 = 0.0
+    elif solver == 'dls':
+        lam2 = config.damping ** 2
+    elif solver == 'adaptive_dls':
+        lam2 = adaptive_damping_squared(float(s[-1]) if len(s) else 0.0, config.epsilon, config.lambda_max)
+    else:
+        raise ValueError(f"solver '{config.solver}' is not one of {SOLVERS}")
+    if lam2 > 0.0:
+        return s / (s * s + lam2), lam2
+    cutoff = config.pinv_cutoff if solver == 'pinv' else 0.0
+    if len(s) and s[-1] > cutoff:          # all kept and nonzero (the common case)
+        return 1.0 / s, 0.0
+    return np.where(s > cutoff, 1.0 / np.where(s > 0, s, 1.0), 0.0), 0.0
+
+
+def solve_task(J, v, config=SolverConfig()):
+    """The unweighted solve without null-space motion, the control loop's common case:
+    q_dot = V diag(g) U^T v from the thin SVD (no n x n projector is built).
+    Returns (q_dot, singular values, lambda^2)."""
+    U, s, Vt = np.linalg.svd(J, full_matrices=False)
+    g, lam2 = inverse_gains(s, config)
+    return Vt.T @ (g * (U.T @ v)), s, lam2
+
+
 def solve(J, v, config=SolverConfig(), weight=None, nullspace_velocity=None):
     """q_dot = J_W^#(v) + N_W z for the m x n task Jacobian J (any m <= 6, e.g. after a mask)."""
     J = np.asarray(J, dtype=float)
@@ -62,18 +92,7 @@ def solve(J, v, config=SolverConfig(), weight=None, nullspace_velocity=None):
         Jh = J @ L_inv_T
     U, s, Vt = np.linalg.svd(Jh, full_matrices=True)
     r = len(s)
-    if config.solver == 'pinv':
-        inv = np.where(s > config.pinv_cutoff, 1.0 / np.where(s > 0, s, 1.0), 0.0)
-        lam2 = 0.0
-    elif config.solver == 'dls':
-        lam2 = config.damping ** 2
-        inv = s / (s ** 2 + lam2)
-    elif config.solver == 'adaptive_dls':
-        lam2 = adaptive_damping_squared(s[-1] if r else 0.0, config.epsilon, config.lambda_max)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            inv = np.where(s ** 2 + lam2 > 0, s / (s ** 2 + lam2), 0.0)
-    else:
-        raise ValueError(f"solver '{config.solver}' is not one of {SOLVERS}")
+    inv, lam2 = inverse_gains(s, config)
     y = Vt[:r].T @ (inv * (U[:, :r].T @ v))
     rank = int(np.sum(s > config.rank_tolerance))
     Vr = Vt[:rank].T

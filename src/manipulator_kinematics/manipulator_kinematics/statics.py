@@ -17,12 +17,16 @@ def wrench_at_control_point(poses, wrench, frame, tcp_offset=None):
     """A wrench [f; n] given in ``frame`` axes acting at that frame's origin, as the same wrench in
     base axes acting at the control point p (tip + tcp_offset): f is unchanged (only rotated),
     n_p = n_o - (p - o) x f (Craig eq. 5.105 with the points swapped)."""
-    wrench = np.asarray(wrench, dtype=float)
     T = poses.frame(frame)
-    R, o = T[:3, :3], T[:3, 3]
+    return wrench_moved(T[:3, :3], T[:3, 3], poses.point(tcp_offset), wrench)
+
+
+def wrench_moved(R, o, p, wrench):
+    """wrench_at_control_point for a frame given by its rotation R and origin o (base axes) and
+    the control point p."""
+    wrench = np.asarray(wrench, dtype=float)
     f = R @ wrench[:3]
     n = R @ wrench[3:]
-    p = poses.point(tcp_offset)
     return np.concatenate((f, n - np.cross(p - o, f)))
 
 

@@ -27,6 +27,7 @@ class ProblemReporter:
         self.counts = {}
         self._values = {}
         self._status = (OK, 'starting')
+        self._status_source = None
         self.name = node.get_fully_qualified_name()
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._timer = node.create_timer(period, self.publish)
@@ -49,16 +50,27 @@ class ProblemReporter:
 
     def set_status(self, level, message, values=None):
         """The node's own status when no recent problem overrides it."""
+        self._status_source = None
         self._status = (level, message)
         if values is not None:
             self._values = values
+
+    def set_status_source(self, source):
+        """Like set_status, but ``source() -> (level, message, values)`` is called only when
+        /diagnostics goes out (about 1 Hz): a node that updates its status per message (1 kHz)
+        formats nothing per message."""
+        self._status_source = source
 
     def active_problems(self):
         now = time.monotonic()
         return {k: lvl for k, (t, lvl) in self._last_seen.items() if now - t <= self._hold}
 
     def publish(self):
-        level, message = self._status
+        if self._status_source is not None:
+            level, message, values = self._status_source()
+            self._values = values
+        else:
+            level, message = self._status
         active = self.active_problems()
         if active:
             level = max(level, max(active.values()))

@@ -8,6 +8,7 @@ end effector exerts ON the environment); for every joint state publishes tau = J
 mode=estimate: from the joint states' efforts, F_hat = (J^T)^# (tau_measured - tau_g) on
 ``~/estimated_wrench``; directions the arm cannot sense are reported on /diagnostics.
 """
+from array import array
 import math
 
 import numpy as np
@@ -18,10 +19,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from manipulator_kinematics import FrameError, forward_kinematics, jacobian_from_poses
-from manipulator_kinematics.dynamics import gravity_torques
+from manipulator_kinematics.codegen import FastJacobian
 from manipulator_kinematics.solvers import SOLVERS, SolverConfig
-from manipulator_kinematics.statics import (apply_effort_limits, estimate_wrench,
-                                            wrench_at_control_point, wrench_in_frame)
+from manipulator_kinematics.statics import apply_effort_limits, estimate_wrench, wrench_in_frame, wrench_moved
 from manipulator_node_common.diagnostics import ERROR, OK, WARN, ProblemReporter
 from manipulator_node_common.joint_state_input import JointStateInput
 from manipulator_node_common.node_main import main_for
@@ -76,7 +76,12 @@ class WrenchNode(Node):
         for name in ('wrench_frame', 'estimate_frame'):
             check_frame(chain, self.params, name)
         self.chain = chain
+        self.fast = FastJacobian(chain)
         self.tcp = np.array(self.params['tcp_offset'], dtype=float)
+        self._tcp_list = tuple(float(x) for x in self.tcp)
+        self.index = np.asarray(self.index, dtype=int)
+        self._torques_msg = JointState(name=list(self.order))
+        self._effort_msg = Float64MultiArray()
         self._wrench = None
         self.joint_input.set_chain(chain)
         self.reporter.set_status(OK, 'model loaded, waiting for joint states')
@@ -102,16 +107,26 @@ class WrenchNode(Node):
     def _on_joint_state(self, msg, merger):
         chain = self.chain
         q = merger.positions.copy()
-        poses = forward_kinematics(chain, q)
-        J = jacobian_from_poses(poses, 'base', self.tcp)
         g = self.params['gravity']
-        tau_g = gravity_torques(chain, q, g) if self.params['gravity_compensation'] else np.zeros(chain.dof)
+        tau_g = self.fast.gravity_torques(q, g) if self.params['gravity_compensation'] else np.zeros(chain.dof)
         if self.mode == 'command':
-            self._command(msg, poses, J, tau_g)
+            self._command(msg, q, tau_g)
         else:
-            self._estimate(msg, merger, poses, J, tau_g)
+            poses = forward_kinematics(chain, q)
+            self._estimate(msg, merger, poses, jacobian_from_poses(poses, 'base', self.tcp), tau_g)
 
-    def _command(self, msg, poses, J, tau_g):
+    def _wrench_frame_pose(self, frame, q, R_tip, point):
+        """(R, o) of the wrench's frame in base axes: the generated kernel's tip pose for the tip,
+        the identity for the base, forward kinematics for any other link."""
+        chain = self.chain
+        if frame in ('tip', chain.tip_link):
+            return R_tip, point - R_tip @ self.tcp
+        if frame in ('base', chain.base_link):
+            return np.eye(3), np.zeros(3)
+        T = forward_kinematics(chain, q).frame(frame)
+        return T[:3, :3], T[:3, 3]
+
+    def _command(self, msg, q, tau_g):
         wrench = self._wrench
         note = 'ok'
         if wrench is not None and (self.get_clock().now() - wrench[2]).nanoseconds * 1e-9 > self.params['wrench_timeout']:
@@ -121,20 +136,27 @@ class WrenchNode(Node):
             tau = tau_g.copy()
             note = note if note != 'ok' else 'no wrench: zero external wrench'
         else:
-            F = wrench_at_control_point(poses, wrench[1], wrench[0], self.tcp)
-            tau = J.T @ F + tau_g
-        if not np.all(np.isfinite(tau)):
-            self.reporter.problem('non_finite', f'torques are not finite for q = {poses.origins.tolist()}')
+            J, R_tip, point = self.fast(q, self._tcp_list)
+            R, o = self._wrench_frame_pose(wrench[0], q, R_tip, point)
+            tau = J.T @ wrench_moved(R, o, point, wrench[1]) + tau_g      # Craig eq. 5.105
+        if not np.isfinite(tau).all():
+            self.reporter.problem('non_finite', f'torques are not finite for q = {q.tolist()}')
             return
         tau, limited = apply_effort_limits(tau, self.chain.effort_limits, self.params['effort_limit_action'])
         if limited:
             self.reporter.problem('effort_limit', f"effort limits reached: {self.params['effort_limit_action']}",
                                   level=WARN)
-        out = JointState(name=list(self.order), effort=[float(tau[i]) for i in self.index])
+        effort = array('d')
+        effort.frombytes(tau[self.index].tobytes())
+        out = self._torques_msg
         out.header.stamp = msg.header.stamp
+        out.effort = effort
         self.pub_torques.publish(out)
-        self.pub_effort.publish(Float64MultiArray(data=out.effort))
-        self.reporter.set_status(OK, note, {'torques': ' '.join(f'{x:.4g}' for x in out.effort)})
+        em = self._effort_msg
+        em.data = effort
+        self.pub_effort.publish(em)
+        # formatted when /diagnostics goes out (about 1 Hz), not per joint state
+        self.reporter.set_status_source(lambda: (OK, note, {'torques': ' '.join(f'{x:.4g}' for x in effort)}))
 
     def _estimate(self, msg, merger, poses, J, tau_g):
         if not merger.has_efforts():
