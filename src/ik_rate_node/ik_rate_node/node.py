@@ -6,6 +6,7 @@ Subscribes ``joint_states`` and ``~/twist_cmd``; publishes, at ``rate`` Hz,
 (Int8, see manipulator_kinematics.resolved_rate) and /diagnostics. All the math is in
 manipulator_kinematics.resolved_rate.
 """
+from array import array
 import math
 
 import numpy as np
@@ -13,7 +14,6 @@ from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Int8
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -92,13 +92,15 @@ class IkRateNode(Node):
         self.pub_traj = self.create_publisher(JointTrajectory, '~/joint_trajectory', qos) \
             if p['command_out_type'] == 'joint_trajectory' else None
         self.pub_status = self.create_publisher(Int8, '~/status', qos)
+        self._status_msg = Int8()
         self.reporter = ProblemReporter(self)
         self.reporter.set_status(ERROR, 'no robot model yet')
         self.chain = None
         self.controller = None
         self._q = None
         self._js_time = None
-        self._twist = None          # (base-independent) latest valid command: (frame, vector, receipt, stamp)
+        self._stamp = None          # the tick's clock reading, reused as the output stamp
+        self._twist = None          # latest valid command: (frame, vector, receipt ns, stamp ns or None), node clock
         self._twist_invalid = None
         self.status = rr.NO_MODEL
         self.dt = 1.0 / p['rate']
@@ -125,7 +127,9 @@ class IkRateNode(Node):
         except ValueError as e:
             self.chain = previous
             raise ModelRejected(str(e)) from None
-        self.order, self.index = order, index
+        self.order, self.index = order, np.asarray(index, dtype=int)
+        self._cmd_msg = Float64MultiArray()
+        self._js_msg = JointState(name=list(order))
         self._q = None
         self.joint_input.set_chain(chain)
 
@@ -152,7 +156,7 @@ class IkRateNode(Node):
     # ------------------------------------------------------------------ inputs
     def _on_joint_state(self, msg, merger):
         self._q = merger.positions.copy()
-        self._js_time = self.get_clock().now()
+        self._js_time = self.get_clock().now().nanoseconds
 
     def _on_twist(self, msg):
         v = [msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z,
@@ -176,8 +180,8 @@ class IkRateNode(Node):
                                       level=WARN)
             v = [max(-1.0, min(1.0, x)) for x in v]
             v = [x * self.params['linear_scale'] for x in v[:3]] + [x * self.params['angular_scale'] for x in v[3:]]
-        stamp = Time.from_msg(msg.header.stamp, clock_type=self.get_clock().clock_type)
-        self._twist = (frame, np.array(v), now, stamp if (msg.header.stamp.sec or msg.header.stamp.nanosec) else None)
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        self._twist = (frame, np.array(v), now.nanoseconds, stamp or None)
         self._twist_invalid = None
 
     # ------------------------------------------------------------------ control loop
@@ -185,10 +189,12 @@ class IkRateNode(Node):
         if self.chain is None:
             self._publish_status(rr.NO_MODEL, 'no robot model yet')
             return
-        now = self.get_clock().now()
+        now_time = self.get_clock().now()
+        now = now_time.nanoseconds
+        self._stamp = now_time.to_msg()
         if self._q is None:
             return self._publish_zero(rr.COMMAND_TIMEOUT, 'no joint state yet', None)
-        if (now - self._js_time).nanoseconds * 1e-9 > self.params['joint_state_timeout']:
+        if (now - self._js_time) * 1e-9 > self.params['joint_state_timeout']:
             return self._publish_zero(rr.COMMAND_TIMEOUT, 'joint states are stale', self._q)
         if self._twist_invalid:
             return self._publish_zero(rr.INVALID_INPUT, self._twist_invalid, self._q)
@@ -196,46 +202,73 @@ class IkRateNode(Node):
             return self._publish_zero(rr.COMMAND_TIMEOUT, 'no twist command yet', self._q)
         frame, v, receipt, stamp = self._twist
         timeout = self.params['command_timeout']
-        if (now - receipt).nanoseconds * 1e-9 > timeout or \
-                (stamp is not None and (now - stamp).nanoseconds * 1e-9 > timeout):
+        if (now - receipt) * 1e-9 > timeout or (stamp is not None and (now - stamp) * 1e-9 > timeout):
             return self._publish_zero(rr.COMMAND_TIMEOUT, 'twist command timed out', self._q)
         q = self._q
-        R = forward_kinematics(self.chain, q).frame(frame)[:3, :3]
-        twist_base = np.concatenate((R @ v[:3], R @ v[3:]))
+        R = self._frame_rotation(frame, q)
+        twist_base = v if R is None else np.concatenate((R @ v[:3], R @ v[3:]))
         result = self.controller.step(q, twist_base, self.dt)
+        self._publish(result.q_dot, result.status, lambda: self._describe(result), q)
+
+    def _frame_rotation(self, frame, q):
+        """Rotation of a twist's frame in base axes: None for the base, the generated kernel's tip
+        rotation for the tip, forward kinematics for any other link."""
+        chain = self.chain
+        if frame in ('base', chain.base_link):
+            return None
+        if frame in ('tip', chain.tip_link):
+            return np.array(self.controller.kinematics.evaluate(q.tolist())[1]).reshape(3, 3)
+        return forward_kinematics(chain, q).frame(frame)[:3, :3]
+
+    @staticmethod
+    def _describe(result):
         names = ', '.join(rr.STATUS_NAMES[f] for f in result.flags) or 'OK'
         text = f'{names}; condition number {result.condition_number:.4g}, scale {result.scale:.3g}'
         if result.limited_joints:
             text += f"; at a position limit: {', '.join(result.limited_joints)}"
-        self._publish(result.q_dot, result.status, text, q)
+        return text
 
     def _publish_zero(self, status, text, q):
         self._publish(np.zeros(self.chain.dof), status, text, q)
 
     def _publish(self, q_dot, status, text, q):
-        stamp = self.get_clock().now().to_msg()
-        ordered = [float(q_dot[i]) for i in self.index]
-        self.pub_cmd.publish(Float64MultiArray(data=ordered))
-        js = JointState(name=list(self.order), velocity=ordered)
+        """~/joint_velocity_cmd, ~/joint_command (and ~/joint_trajectory), ~/status. The messages
+        are built once per model and refilled; ``text`` (a string or a callable) is formatted
+        only when /diagnostics goes out."""
+        stamp = self._stamp if self._stamp is not None else self.get_clock().now().to_msg()
+        self._stamp = None
+        velocity = array('d')
+        velocity.frombytes(q_dot[self.index].tobytes())
+        cmd = self._cmd_msg
+        cmd.data = velocity
+        self.pub_cmd.publish(cmd)
+        js = self._js_msg
         js.header.stamp = stamp
+        js.velocity = velocity
         if q is not None:
-            q_next = q + q_dot * self.dt
-            js.position = [float(q_next[i]) for i in self.index]
+            position = array('d')
+            position.frombytes((q + q_dot * self.dt)[self.index].tobytes())
+            js.position = position
             if self.pub_traj is not None:
                 traj = JointTrajectory(joint_names=list(self.order))
                 traj.header.stamp = stamp
-                point = JointTrajectoryPoint(positions=js.position, velocities=ordered)
+                point = JointTrajectoryPoint(positions=position, velocities=velocity)
                 point.time_from_start = Duration(sec=0, nanosec=int(self.dt * 1e9))
                 traj.points = [point]
                 self.pub_traj.publish(traj)
+        else:
+            js.position = array('d')
         self.pub_js.publish(js)
         self._publish_status(status, text)
 
     def _publish_status(self, status, text):
         self.status = status
-        self.pub_status.publish(Int8(data=status))
-        self.reporter.set_status(STATUS_LEVEL[status], f'{rr.STATUS_NAMES[status]}: {text}',
-                                 {'status': rr.STATUS_NAMES[status]})
+        sm = self._status_msg
+        sm.data = status
+        self.pub_status.publish(sm)
+        level, name = STATUS_LEVEL[status], rr.STATUS_NAMES[status]
+        self.reporter.set_status_source(
+            lambda: (level, f'{name}: {text() if callable(text) else text}', {'status': name}))
 
     def on_shutdown(self):
         """A last zero command so a forward controller does not hold the last velocity."""

@@ -81,7 +81,7 @@ class ResolvedRateController:
             raise ValueError(f"weighting '{self.config.weighting}' is not none, joint or inertia")
         self.tcp = np.asarray(self.config.tcp_offset, dtype=float)
         self._tcp_list = tuple(float(x) for x in self.tcp)
-        self._fast = FastJacobian(chain)
+        self.kinematics = FastJacobian(chain)      # the generated kernels (codegen)
         self.vel_limits = chain.velocity_limits * self.config.velocity_scale
         # the safety stages run on Python floats (a handful of joints: cheaper than numpy calls)
         self._vel_limits = self.vel_limits.tolist()
@@ -101,7 +101,7 @@ class ResolvedRateController:
 
     def jacobian(self, q):
         """J at the control point in base axes (generated code, see codegen)."""
-        return self._fast.jacobian(q, self._tcp_list)
+        return self.kinematics.jacobian(q, self._tcp_list)
 
     def _condition(self, q):
         s = np.linalg.svd(self.jacobian(q)[self.mask], compute_uv=False)
