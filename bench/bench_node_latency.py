@@ -92,8 +92,7 @@ def measure(driver, proc, ns, rate, seconds):
     driver.destroy_publisher(pub)
     m = min(len(recv), n)
     lat = (np.array(recv[:m]) - np.array(sent[:m])) / 1e3
-    return {'sent': n, 'received': len(recv), 'p50': np.percentile(lat, 50), 'p90': np.percentile(lat, 90),
-            'p99': np.percentile(lat, 99), 'cpu': cpu}
+    return {'sent': n, 'received': len(recv), 'lat': lat, 'cpu': cpu}
 
 
 def measure_twist(driver, proc, ns, rate, seconds, flip_period=0.01):
@@ -174,32 +173,67 @@ def measure_twist(driver, proc, ns, rate, seconds, flip_period=0.01):
         later = np.flatnonzero((t_out > t_send) & (np.sign(v_out) == sgn))
         if len(later) and (nxt[0] is None or t_out[later[0]] < nxt[0]):
             lat.append((t_out[later[0]] - t_send) / 1e3)
-    lat = np.array(lat)
-    return {'flips': len(flips), 'answered': len(lat), 'p50': np.percentile(lat, 50),
-            'p90': np.percentile(lat, 90), 'p99': np.percentile(lat, 99), 'cpu': cpu}
+    return {'flips': len(flips), 'answered': len(lat), 'lat': np.array(lat), 'cpu': cpu}
+
+
+def pooled(rounds):
+    """One row from several rounds: counts summed, latencies pooled, CPU averaged."""
+    lat = np.concatenate([r['lat'] for r in rounds])
+    out = {k: sum(r[k] for r in rounds) for k in rounds[0] if k not in ('lat', 'cpu')}
+    out.update(p50=np.percentile(lat, 50), p90=np.percentile(lat, 90), p99=np.percentile(lat, 99),
+               cpu=float(np.mean([r['cpu'] for r in rounds])), round_p50=[np.percentile(r['lat'], 50) for r in rounds])
+    return out
+
+
+def run_rounds(driver, subjects, rounds, measure_one):
+    """Each round starts, measures and stops every subject in turn (relay, node, relay, node, ...):
+    slow drifts of a shared VM hit both alike."""
+    results = {name: [] for name in subjects}
+    for _ in range(rounds):
+        for name, (start, ns) in subjects.items():
+            proc = start()
+            proc.check_dds_confinement()
+            try:
+                results[name].append(measure_one(proc, ns))
+            finally:
+                proc.stop()
+    return {name: pooled(r) for name, r in results.items()}
+
+
+def added(base, ours, what):
+    per_round = ', '.join(f'{o - b:+.0f}' for b, o in zip(base['round_p50'], ours['round_p50']))
+    return (f"added p50 latency: {ours['p50'] - base['p50']:.0f} µs = {(ours['p50'] - base['p50']) / base['p50'] * 100:.0f}% "
+            f"of the {what}'s p50 ({base['p50']:.0f} µs); per round: {per_round} µs; aim <= 10%")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--rate', type=float, default=1000.0)
-    ap.add_argument('--seconds', type=float, default=10.0)
+    ap.add_argument('--seconds', type=float, default=5.0, help='per subject and round')
+    ap.add_argument('--rounds', type=int, default=3)
     ap.add_argument('--sweep', type=float, nargs='*', default=[1000.0, 2000.0, 3000.0])
     args = ap.parse_args()
     rclpy.init()
     driver = rclpy.create_node(f'latency_driver_{os.getpid()}')
-    rows = {}
     subjects = {'relay': (lambda: NodeProcess('relay', command=[sys.executable, str(ROOT / 'bench' / 'relay_node.py')]),
                           '/relay_node'),
                 'jacobian_node': (lambda: NodeProcess('jacobian_node', params={'urdf_path': URDF,
                                                                                'publish_ellipsoids': False}),
                                   '/jacobian_node')}
+    ik_subjects = {
+        'relay (timer)': (lambda: NodeProcess('ik_relay', command=[sys.executable, str(ROOT / 'bench' / 'relay_node.py'),
+                                                                   'ik', '7', str(args.rate)]), '/ik_relay_node'),
+        'ik_rate_node': (lambda: NodeProcess('ik_rate_node', params={'urdf_path': URDF, 'rate': args.rate}),
+                         '/ik_rate_node')}
     sustained = {}
     try:
+        rows = run_rounds(driver, subjects, args.rounds,
+                          lambda proc, ns: measure(driver, proc, ns, args.rate, args.seconds))
+        ik_rows = run_rounds(driver, ik_subjects, args.rounds,
+                             lambda proc, ns: measure_twist(driver, proc, ns, args.rate, args.seconds))
         for name, (start, ns) in subjects.items():
             proc = start()
-            proc.check_dds_confinement()
             try:
-                rows[name] = measure(driver, proc, ns, args.rate, args.seconds)
                 best = 0.0
                 for rate in args.sweep:
                     r = measure(driver, proc, ns, rate, 3.0)
@@ -208,41 +242,25 @@ def main():
                 sustained[name] = best
             finally:
                 proc.stop()
-        ik_subjects = {
-            'relay (timer)': (lambda: NodeProcess('ik_relay', command=[sys.executable, str(ROOT / 'bench' / 'relay_node.py'),
-                                                                       'ik', '7', str(args.rate)]), '/ik_relay_node'),
-            'ik_rate_node': (lambda: NodeProcess('ik_rate_node', params={'urdf_path': URDF, 'rate': args.rate}),
-                             '/ik_rate_node')}
-        ik_rows = {}
-        for name, (start, ns) in ik_subjects.items():
-            proc = start()
-            proc.check_dds_confinement()
-            try:
-                ik_rows[name] = measure_twist(driver, proc, ns, args.rate, args.seconds)
-            finally:
-                proc.stop()
     finally:
         driver.destroy_node()
         rclpy.shutdown()
-    print(f'# {args.rate:.0f} Hz for {args.seconds:.0f} s, Panda (7-DOF), shared-memory DDS, EventsExecutor')
+    print(f'# JointState -> ~/jacobian: {args.rate:.0f} Hz, {args.rounds} rounds of {args.seconds:.0f} s per node, '
+          'Panda (7-DOF), shared-memory DDS, EventsExecutor')
     tried = ', '.join(f'{r:.0f}' for r in args.sweep)
     print(f'| node | received / sent | p50 (µs) | p90 (µs) | p99 (µs) | CPU % | highest rate without drops (of {tried}) |')
     print('|---|---|---|---|---|---|---|')
     for name, r in rows.items():
         print(f"| {name} | {r['received']} / {r['sent']} | {r['p50']:.0f} | {r['p90']:.0f} | {r['p99']:.0f} | "
               f"{r['cpu']:.0f} | {sustained[name]:.0f} Hz |")
-    base, ours = rows['relay'], rows['jacobian_node']
-    print(f"\nadded p50 latency: {ours['p50'] - base['p50']:.0f} µs = {(ours['p50'] - base['p50']) / base['p50'] * 100:.0f}% "
-          f"of the relay's p50 ({base['p50']:.0f} µs); aim <= 10%")
-    print(f'\n# twist -> velocity command, timers at {args.rate:.0f} Hz, joint states at {args.rate:.0f} Hz, '
-          f'twist flips every 10 ms for {args.seconds:.0f} s')
+    print('\n' + added(rows['relay'], rows['jacobian_node'], 'relay'))
+    print(f'\n# twist -> velocity command: timers and joint states at {args.rate:.0f} Hz, twist flipping every '
+          f'10 ms (+ a random fraction of a period), {args.rounds} rounds of {args.seconds:.0f} s per node')
     print('| node | flips answered | p50 (µs) | p90 (µs) | p99 (µs) | CPU % |')
     print('|---|---|---|---|---|---|')
     for name, r in ik_rows.items():
         print(f"| {name} | {r['answered']} / {r['flips']} | {r['p50']:.0f} | {r['p90']:.0f} | {r['p99']:.0f} | {r['cpu']:.0f} |")
-    base, ours = ik_rows['relay (timer)'], ik_rows['ik_rate_node']
-    print(f"\nadded p50 latency: {ours['p50'] - base['p50']:.0f} µs = {(ours['p50'] - base['p50']) / base['p50'] * 100:.0f}% "
-          f"of the timer relay's p50 ({base['p50']:.0f} µs); aim <= 10%")
+    print('\n' + added(ik_rows['relay (timer)'], ik_rows['ik_rate_node'], 'timer relay'))
     return 0
 
 

@@ -3,11 +3,14 @@
 
     python test/soak.py --seconds 600          (inside scripts/ros_env.sh; make test runs 120 s)
 
+First a handshake: joint states every 20 ms until jacobian_node and wrench_node have each answered
+one (every model loaded, every path live; these are not counted). Then the measured stream.
 Outputs that carry the joint state's stamp (~/pose of jacobian_node, ~/joint_torques of
 wrench_node) are recorded by bag_record; latency = receive time - send time (the stamp is the
-send time). Reports per window of ``--window`` seconds: inputs, outputs, drops and latency
-p50/p90/p99, and each node's RSS sampled every second. Pass: every node alive, no joint state
-without its outputs, RSS growth after warm-up (the first 20% of the run) < 5 MB.
+send time). Reports per window of ``--window`` seconds: inputs, outputs, drops (and which joint
+states, by send index, got no output) and latency p50/p90/p99, each node's RSS sampled every
+second and every process's CPU. Pass: every node alive, no joint state without its outputs, RSS
+growth after warm-up (the first 20% of the run) < 5 MB.
 """
 import argparse
 import math
