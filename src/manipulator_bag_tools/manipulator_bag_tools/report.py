@@ -19,17 +19,28 @@ from manipulator_kinematics import JointStateMerger, chain_from_urdf
 from manipulator_kinematics.batch import jacobian_batch, singular_values_batch
 
 from .bagfile import message_class, read_messages, read_topics
+from .cdr import decode_joint_state
+
+
+def _joint_state(data):
+    """(sec, nanosec, names, position, velocity, effort) of a serialized JointState: the direct
+    CDR decoder (cdr.py), or rclpy's deserializer for an encoding it does not read."""
+    decoded = decode_joint_state(data)
+    if decoded is None:
+        msg = deserialize_message(data, message_class('sensor_msgs/msg/JointState'))
+        decoded = (msg.header.stamp.sec, msg.header.stamp.nanosec, list(msg.name),
+                   tuple(msg.position), tuple(msg.velocity), tuple(msg.effort))
+    return decoded
 
 
 def joint_series(bag, chain, topic='/joint_states'):
     """(t seconds from the first message, Q, Qd) of the accepted joint states, by header stamp."""
-    JointState = message_class('sensor_msgs/msg/JointState')
     merger = JointStateMerger(chain.variable_names)
     t, Q, Qd = [], [], []
     for m in read_messages(bag, topics=[topic]):
-        msg = deserialize_message(m.data, JointState)
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        if merger.update(msg.name, msg.position, msg.velocity, msg.effort, stamp) is None \
+        sec, nanosec, names, position, velocity, effort = _joint_state(m.data)
+        stamp = sec + nanosec * 1e-9
+        if merger.update(names, position, velocity, effort, stamp) is None \
                 and merger.complete and merger.last_update_touched_chain:
             t.append(stamp or m.log_time * 1e-9)
             Q.append(merger.positions.copy())
@@ -71,14 +82,13 @@ def command_series(outputs_bag, chain):
     name = next((n for n in topics if n.endswith('/joint_command')), None)
     if name is None:
         return None
-    JointState = message_class('sensor_msgs/msg/JointState')
     t, Qd = [], []
     for m in read_messages(outputs_bag, topics=[name]):
-        msg = deserialize_message(m.data, JointState)
-        if set(msg.name) >= set(chain.variable_names) and len(msg.velocity) == len(msg.name):
-            idx = [msg.name.index(n) for n in chain.variable_names]
+        _, _, names, _, velocity, _ = _joint_state(m.data)
+        if set(names) >= set(chain.variable_names) and len(velocity) == len(names):
+            idx = [names.index(n) for n in chain.variable_names]
             t.append(m.log_time * 1e-9)
-            Qd.append([msg.velocity[i] for i in idx])
+            Qd.append([velocity[i] for i in idx])
     if not t:
         return None
     t = np.array(t)
