@@ -8,7 +8,6 @@ the near-singular intervals shaded; joint velocities as a fraction of their limi
 joint states or, with --outputs, from ik_rate_node's ~/joint_command) and OUT_DIR/report.csv.
 """
 import argparse
-import csv
 import os
 import sys
 
@@ -136,14 +135,12 @@ def write_report(result, chain, out_dir, commands=None, title=''):
     fig.savefig(png, dpi=80)
     plt.close(fig)
     path = os.path.join(out_dir, 'report.csv')
-    with open(path, 'w', newline='') as f:
-        wr = csv.writer(f)
-        k = result['sigma'].shape[1]
-        wr.writerow(['t', 'manipulability', 'condition_number'] + [f'sigma_{i + 1}' for i in range(k)] +
-                    [f'q_{n}' for n in chain.variable_names])
-        for i in range(len(t)):
-            wr.writerow([f'{t[i]:.6f}', f"{result['w'][i]:.9g}", f"{result['cond'][i]:.9g}"] +
-                        [f'{x:.9g}' for x in result['sigma'][i]] + [f'{x:.9g}' for x in result['q'][i]])
+    k = result['sigma'].shape[1]
+    header = ','.join(['t', 'manipulability', 'condition_number'] + [f'sigma_{i + 1}' for i in range(k)] +
+                      [f'q_{n}' for n in chain.variable_names])
+    table = np.column_stack((t, result['w'], result['cond'], result['sigma'], result['q']))
+    np.savetxt(path, table, fmt=['%.6f'] + ['%.9g'] * (table.shape[1] - 1), delimiter=',',
+               header=header, comments='')
     return png, path
 
 
