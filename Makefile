@@ -21,6 +21,7 @@ $(STAMP): requirements.txt
 build: $(INSTALL_STAMP)
 $(INSTALL_STAMP): $(STAMP) $(SRC)
 	cd ros_ws && ../$(VENV)/bin/colcon build --event-handlers console_cohesion- summary+
+	$(RUN) python scripts/warm_kernels.py
 	@touch $(INSTALL_STAMP)
 
 # Style and types: ruff (line length 99, as ament_flake8; pyflakes, import order, formatting)

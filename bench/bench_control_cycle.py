@@ -22,6 +22,9 @@ of ``solver: qp``.
 rate does between its periods; on a shared VM the same period then costs up to twice as much
 (caches and the core's idle state), which is what ik_rate_node's own compute time sees.
 
+``--python``: each pipeline also with ``compiled_kernels`` false (the same arithmetic in Python,
+without numba), timed right after the compiled one on the same inputs; its row gives the ratio.
+
 ``--stages``: instead, the median cost of each stage of one period (adaptive_dls with
 acceleration smoothing, the random set), every stage timed on its own in the same loop as the
 whole period and the naive reference, so that all of them see the same machine.
@@ -34,7 +37,7 @@ import time
 import numpy as np
 
 import manipulator_kinematics as mk
-from manipulator_kinematics.kernels import ChainKernels
+from manipulator_kinematics.kernels import ChainKernels, loops
 from manipulator_kinematics.kinematics.solvers import (
     damped_normal_solve,
     singular_values,
@@ -42,6 +45,7 @@ from manipulator_kinematics.kinematics.solvers import (
 )
 from manipulator_kinematics.servo.commands import TwistCommand
 from manipulator_kinematics.servo.joint_limits import limits_from
+from manipulator_kinematics.servo.limiter import CommandLimiter
 from manipulator_kinematics.servo.pipeline import MotionPipeline
 from manipulator_kinematics.servo.settings import MotionSettings
 from manipulator_kinematics.settings import build
@@ -165,8 +169,11 @@ def percentiles(times):
     return np.percentile(times, 50) / 1e3, np.percentile(times, 99) / 1e3
 
 
-def time_cycle(chain, solver, smoothing, qs, twists):
-    s = build(MotionSettings, {'solver': solver, 'smoothing': smoothing})
+def time_cycle(chain, solver, smoothing, qs, twists, compiled=True):
+    s = build(
+        MotionSettings,
+        {'solver': solver, 'smoothing': smoothing, 'compiled_kernels': compiled},
+    )
     limits = limits_from(chain, limit_values(chain, smoothing == 'ruckig'))
     pipe = MotionPipeline(chain, s, limits, 0.01)
     times = np.empty(len(qs))
@@ -202,7 +209,15 @@ def time_stages(chain, reference, qs, twists):
         'limiter.step',
         'policy.submit (with the TwistCommand)',
         'policy.decide',
+        'generated FK + J compiled (numba, into the array)',
+        'certified test and solve compiled (numba, Cholesky)',
+        'limiter.step in Python',
     )
+    python_limiter = CommandLimiter(pipe.limits, 0.01, 'acceleration')
+    jacobian_into = ctl.kinematics.compiled_jacobian()
+    compiled = loops.compiled()
+    assert jacobian_into is not None and compiled is not None, 'numba is not installed'
+    buffer, tcp_array, solved = np.empty(6 * dof), np.array(tcp), np.empty(dof)
     times = {n: [] for n in names}
     look_ahead = 0
     now = 0
@@ -243,6 +258,12 @@ def time_stages(chain, reference, qs, twists):
         t.append(clock())
         pipe.policy.decide(now)
         t.append(clock())
+        jacobian_into(q, tcp_array, buffer)
+        t.append(clock())
+        compiled.certified_solve(A, A, 1.0, v, 0.0, solved)
+        t.append(clock())
+        python_limiter.step(out.q_dot, q)
+        t.append(clock())
         d = np.diff(t)
         for name, dt in zip(names, [d[0], d[2], *d[3:]]):
             times[name].append(dt)
@@ -271,6 +292,11 @@ def main():
     ap.add_argument('--stages', action='store_true', help='the cost of each stage instead')
     ap.add_argument(
         '--pause-us', type=float, default=0.0, help='µs slept before each timed period'
+    )
+    ap.add_argument(
+        '--python',
+        action='store_true',
+        help='also time each pipeline in Python (compiled_kernels false) beside the compiled one',
     )
     args = ap.parse_args()
     global PAUSE_S
@@ -330,6 +356,15 @@ def main():
                         f'{p99:.1f} | {p50 / n50:.2f} | {p99 / n99:.2f} |',
                         flush=True,
                     )
+                    if args.python:
+                        python = time_cycle(chain, solver, smoothing, qs, twists, compiled=False)
+                        y50, y99 = percentiles(python)
+                        print(
+                            f'| {robot} | {name} | {solver}, Python (compiled / Python p50 '
+                            f'{p50 / y50:.2f}) | {smoothing} | {y50:.1f} | {y99:.1f} | '
+                            f'{y50 / n50:.2f} | {y99 / n99:.2f} |',
+                            flush=True,
+                        )
 
 
 if __name__ == '__main__':

@@ -252,11 +252,13 @@ def test_the_longest_recent_period_is_the_maximum_over_the_window():
 
 
 @pytest.mark.parametrize('check_rate', [0.0, 20.0])
-def test_all_pairs_at_once_is_the_pair_by_pair_reference(check_rate):
-    """CollisionLimit.scale (numpy over the stacked rate rows) gives reference_scale's factor,
-    pair, distance and halt (the plain loop over the pairs) within rounding, over a random walk
-    of the UR5e near a table, two boxes and its own links, with and without a measured
-    velocity, with stops, and with the distances predicted between checks."""
+@pytest.mark.parametrize('compiled', [False, True])
+def test_all_pairs_at_once_is_the_pair_by_pair_reference(check_rate, compiled):
+    """CollisionLimit.scale (numpy over the stacked rate rows, or the compiled loop of
+    kernels.loops.collision_scale) gives reference_scale's factor, pair, distance and halt (the
+    plain loop over the pairs) within rounding, over a random walk of the UR5e near a table,
+    two boxes and its own links, with and without a measured velocity, with stops, and with
+    the distances predicted between checks."""
     from manipulator_kinematics.servo.collision_limit import CollisionLimit
 
     scene = scene_from_dict(
@@ -271,7 +273,10 @@ def test_all_pairs_at_once_is_the_pair_by_pair_reference(check_rate):
         {'collision_check_rate': check_rate, 'scene_collision_proximity_threshold': 0.3},
     ).collision
     limits = dict(max_acceleration=[ACCEL] * 6, max_velocity=[1.0] * 6, dt=DT)
-    fast = CollisionLimit(CollisionChecker(CHAIN, LINKS, ALLOWED, scene), settings, **limits)
+    fast = CollisionLimit(
+        CollisionChecker(CHAIN, LINKS, ALLOWED, scene), settings, **limits, compiled=compiled
+    )
+    assert (fast._loop is not None) == compiled
     reference = CollisionLimit(CollisionChecker(CHAIN, LINKS, ALLOWED, scene), settings, **limits)
     rng = np.random.default_rng(11)
     down = np.linalg.pinv(mk.jacobian_base(CHAIN, Q0)) @ np.array([0.0, 0.0, -0.4, 0.0, 0.0, 0.0])
@@ -305,7 +310,7 @@ def test_all_pairs_at_once_is_the_pair_by_pair_reference(check_rate):
     assert limited > 300 and halted > 20 and rows > 3000 and ties < 20
 
 
-def _limit_pair(check_rate, dt=DT):
+def _limit_pair(check_rate, dt=DT, compiled=False):
     """Two collision limits of the UR5e above a table (one to call scale, one reference_scale)."""
     from manipulator_kinematics.servo.collision_limit import CollisionLimit
 
@@ -322,17 +327,19 @@ def _limit_pair(check_rate, dt=DT):
     ).collision
     return [
         CollisionLimit(CollisionChecker(CHAIN, LINKS, ALLOWED, scene), settings, [ACCEL] * 6,
-                       [1.0] * 6, dt)
-        for _ in range(2)
+                       [1.0] * 6, dt, compiled=compiled and k == 0)
+        for k in range(2)
     ]  # fmt: skip
 
 
-def test_a_nan_in_the_last_command_or_a_distance_still_limits():
+@pytest.mark.parametrize('compiled', [False, True])
+def test_a_nan_in_the_last_command_or_a_distance_still_limits(compiled):
     """Between checks a NaN in the last command drops only its lag term (the command is still
     scaled, as the reference scales it), and a pair whose distance is NaN is no room: a halt."""
     down = np.linalg.pinv(mk.jacobian_base(CHAIN, Q0)) @ np.array([0, 0, -0.4, 0, 0, 0])
     q = Q0 + down * 0.6
-    fast, reference = _limit_pair(20.0)
+    fast, reference = _limit_pair(20.0, compiled=compiled)
+    assert (fast._loop is not None) == compiled
     for limit in (fast, reference):
         limit.tick(0)
         limit.tick(MS)

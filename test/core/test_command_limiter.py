@@ -12,11 +12,11 @@ from ros_harness import urdf_path
 
 import manipulator_kinematics as mk
 from manipulator_kinematics.control import resolved_rate as rr
+from manipulator_kinematics.kernels.loops import stop_speed
 from manipulator_kinematics.servo.joint_limits import JointLimits, limits_from, settings_for
 from manipulator_kinematics.servo.limiter import CommandLimiter
 from manipulator_kinematics.servo.limits import (
     _jerk_stop_speed,
-    _stop_speed,
     jerk_stopping_speed,
     stopping_speed,
 )
@@ -222,8 +222,8 @@ def test_limits_from_ros2_control_parameters_override_the_urdf():
     dt=st.sampled_from([0.001, 0.01, 0.1]),
 )
 def test_scalar_stop_speeds_equal_the_array_ones(d, a, j, dt):
-    assert _stop_speed(d, a, dt) == pytest.approx(float(stopping_speed(d, a, dt)), abs=1e-12)
-    assert _stop_speed(d, math.inf, dt) == pytest.approx(max(d, 0.0) / dt, abs=1e-12)
+    assert stop_speed(d, a, dt) == pytest.approx(float(stopping_speed(d, a, dt)), abs=1e-12)
+    assert stop_speed(d, math.inf, dt) == pytest.approx(max(d, 0.0) / dt, abs=1e-12)
     assert _jerk_stop_speed(d, a, j, dt) == pytest.approx(
         float(jerk_stopping_speed(d, a, j, dt)), abs=1e-12
     )

@@ -1,11 +1,12 @@
 """The control period's fast paths against their references on random inputs: the controller's
 default configuration (ResolvedRateController.step) against reference_step (raw_velocity and
 numpy.linalg.svd), the fused CommandLimiter.step against reference_step (limits.py's boxes
-composed stage by stage), and svd_thin / singular_values against numpy.linalg.svd. The fast
-paths do the same floating-point operations in the same order, so the results are compared
-exactly (to 0, inside the 1e-12 allowed), except the controller's steps under the Weyl
-certificate (the normal equations instead of the SVD), held to 1e-10 relative along joint
-sweeps."""
+composed stage by stage), and svd_thin / singular_values against numpy.linalg.svd; each fast
+path in Python and compiled by numba (compiled_kernels: the generated Jacobian kernel,
+kernels.loops). The fast paths do the same floating-point operations in the same order, so the
+results are compared exactly (to 0, inside the 1e-12 allowed), except the controller's steps
+under the Weyl certificate (the normal equations instead of the SVD: LU in Python, Cholesky
+compiled), held to 1e-10 relative along joint sweeps."""
 
 import math
 
@@ -19,6 +20,7 @@ from manipulator_kinematics.control.resolved_rate import (
     ResolvedRateController,
     Singularity,
 )
+from manipulator_kinematics.kernels import ChainKernels
 from manipulator_kinematics.kinematics.solvers import (
     SolverConfig,
     damped_normal_solve,
@@ -64,6 +66,29 @@ def test_damped_normal_solve_is_the_svd_solve(shape):
             _assert_close(damped_normal_solve(J, v), np.linalg.pinv(J) @ v, k, rtol=1e-11)
 
 
+@pytest.mark.parametrize('robot', ['ur5e', 'panda', 'iiwa14', 'planar3'])
+def test_compiled_jacobian_is_the_generated_kernels_bits(robot):
+    """The numba-compiled jacobian_into runs the generated kernel's expressions: its J is the
+    Python kernel's to the bit (random configurations and control points), and it reports a
+    non-finite J as the Python path's sum test does."""
+    chain = mk.chain_from_urdf(urdf_path(robot))
+    kernels = ChainKernels(chain)
+    jacobian_into = kernels.compiled_jacobian()
+    assert jacobian_into is not None
+    rng = np.random.default_rng(len(robot))
+    out = np.empty(6 * chain.dof)
+    for _ in range(300):
+        q = rng.uniform(-4.0, 4.0, chain.dof)
+        tcp = rng.normal(0.0, 0.2, 3)
+        assert jacobian_into(q, tcp, out)
+        expected = kernels.evaluate(q.tolist(), tcp.tolist())[0]
+        assert out.tolist() == list(expected)
+    q[0] = math.nan
+    assert not jacobian_into(q, tcp, out)
+    q[0] = 1e308
+    assert jacobian_into(q, tcp, out) == math.isfinite(sum(kernels.evaluate(q.tolist())[0]))
+
+
 def test_svd_helpers_take_numpys_path_for_empty_matrices():
     A = np.zeros((0, 4))
     assert singular_values(A).shape == np.linalg.svd(A, compute_uv=False).shape
@@ -84,9 +109,17 @@ def _near_singular(chain, rng, n):
     return qs
 
 
+def _assert_compiled(controller, compiled):
+    """The compiled kernel and loops are in use exactly when asked for (numba is pinned in
+    requirements.txt: a missing numba fails here rather than testing the Python path twice)."""
+    assert (controller._jacobian_into is not None) == compiled
+    assert (controller._loops is not None) == (compiled and controller._certifiable)
+
+
 @pytest.mark.parametrize('robot', ['ur5e', 'panda'])
 @pytest.mark.parametrize('solver', ['pinv', 'dls', 'adaptive_dls'])
-def test_controller_fast_step_is_the_reference_step(robot, solver):
+@pytest.mark.parametrize('compiled', [False, True])
+def test_controller_fast_step_is_the_reference_step(robot, solver, compiled):
     chain = mk.chain_from_urdf(urdf_path(robot))
     rng = np.random.default_rng(len(robot) + len(solver))
     config = ControllerConfig(
@@ -94,9 +127,11 @@ def test_controller_fast_step_is_the_reference_step(robot, solver):
         singularity_slowdown_threshold=float(rng.uniform(5, 30)),
         singularity_stop_threshold=float(rng.uniform(40, 120)),
         tcp_offset=(0.0, 0.0, 0.1),
+        compiled_kernels=compiled,
     )
     fast, reference = ResolvedRateController(chain, config), ResolvedRateController(chain, config)
     assert fast._fast
+    _assert_compiled(fast, compiled)
     qs = _near_singular(chain, rng, 400)
     states = set()
     for k, q in enumerate(qs):
@@ -128,7 +163,8 @@ def _assert_close(a, b, k, rtol=1e-10):
 
 @pytest.mark.parametrize('robot', ['ur5e', 'panda', 'iiwa14', 'planar3'])
 @pytest.mark.parametrize('solver', ['pinv', 'dls', 'adaptive_dls'])
-def test_controller_certified_step_is_the_reference_step_along_a_sweep(robot, solver):
+@pytest.mark.parametrize('compiled', [False, True])
+def test_controller_certified_step_is_the_reference_step_along_a_sweep(robot, solver, compiled):
     """Along consecutive sweep states the Weyl certificate skips most SVDs; the command is the
     reference's up to rounding (the normal equations instead of the SVD), the singularity stage
     and the condition number (computed when read) exactly the reference's. The sweep crosses
@@ -140,8 +176,10 @@ def test_controller_certified_step_is_the_reference_step_along_a_sweep(robot, so
         singularity_slowdown_threshold=30.0,
         singularity_stop_threshold=80.0,
         tcp_offset=(0.0, 0.0, 0.1),
+        compiled_kernels=compiled,
     )
     fast, reference = ResolvedRateController(chain, config), ResolvedRateController(chain, config)
+    _assert_compiled(fast, compiled)
     n = 4000
     states = set()
     well_conditioned = 0  # periods far from the slowdown (cond below half its threshold)
@@ -222,14 +260,18 @@ def test_controller_certificate_stops_before_the_solver_regime_changes(solver):
     assert len(certified_sigma) > 500 and min(certified_sigma) < 1.5 * floor
 
 
-def test_controller_fast_step_takes_the_reference_path_for_a_non_finite_configuration():
+@pytest.mark.parametrize('compiled', [False, True])
+def test_controller_fast_step_takes_the_reference_path_for_a_non_finite_configuration(compiled):
     chain = mk.chain_from_urdf(urdf_path('ur5e'))
-    ctl = ResolvedRateController(chain)
+    ctl = ResolvedRateController(chain, ControllerConfig(compiled_kernels=compiled))
     q = np.full(chain.dof, np.nan)
     with pytest.raises(np.linalg.LinAlgError):
         ctl.reference_step(q, np.ones(6), DT)
     with pytest.raises(np.linalg.LinAlgError):
         ctl.step(q, np.ones(6), DT)
+    # a q of the wrong length: the reference path's error, never a read past the array
+    with pytest.raises(TypeError):
+        ctl.step(np.zeros(chain.dof + 1), np.ones(6), DT)
 
 
 N = 4
@@ -272,9 +314,14 @@ def _positions(rng, k, q):
 @pytest.mark.parametrize('smoothing', ['none', 'acceleration', 'ruckig'])
 @pytest.mark.parametrize('margin', [0.0, 0.02])
 @pytest.mark.parametrize('halt_all', [False, True])
-def test_limiter_fused_step_is_the_reference_step(smoothing, margin, halt_all):
+@pytest.mark.parametrize('compiled', [False, True])
+def test_limiter_fused_step_is_the_reference_step(smoothing, margin, halt_all, compiled):
+    """The fused Python step and, without Ruckig, its compiled twin (kernels.loops.limit_ramp)
+    against the reference: the same bits."""
     rng = np.random.default_rng([len(smoothing), int(margin * 100), int(halt_all)])
-    fast, reference = (CommandLimiter(LIMITS, DT, smoothing, margin, halt_all) for _ in range(2))
+    fast = CommandLimiter(LIMITS, DT, smoothing, margin, halt_all, compiled=compiled)
+    reference = CommandLimiter(LIMITS, DT, smoothing, margin, halt_all)
+    assert (fast._loop is not None) == (compiled and smoothing != 'ruckig')
     q = np.zeros(N)
     for k in range(3000):
         w = _wanted(rng, k)

@@ -16,7 +16,7 @@ PACKAGE = 'manipulator_kinematics'
 ROOT = os.path.dirname(os.path.abspath(manipulator_kinematics.__file__))
 
 # optional third-party dependencies a function may import (the feature is off without them)
-OPTIONAL_DEPENDENCIES = {'ruckig'}
+OPTIONAL_DEPENDENCIES = {'ruckig', 'numba'}
 
 # lowest first; a module may import from its own layer and the ones before it
 LAYERS = (

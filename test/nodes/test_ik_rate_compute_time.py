@@ -2,7 +2,8 @@
 states at 1 kHz sweeping the joint range and twists at 100 Hz, the values are there, finite,
 ordered (p50 <= p99 <= max), and the overruns are the periods longer than 1 ms among those the
 last second held; with the collision stage (on by default for the shipped UR5e, its distances
-at 100 Hz), with its distances every period, and without it.
+at 100 Hz), with its distances every period, and without it; the period compiled by numba, as
+the log and the compute_backend value say.
 The measured numbers are printed (docs/benchmarks.md records them)."""
 
 import math
@@ -42,7 +43,7 @@ def _compute_time_values(diagnostics):
 )
 def test_compute_time_on_diagnostics_at_1khz(launch, probe, collision):
     robot = urdf_path('ur5e')
-    launch('ik_rate_node', params={'urdf_path': robot, 'rate': 1000.0, **collision})
+    node = launch('ik_rate_node', params={'urdf_path': robot, 'rate': 1000.0, **collision})
     sweep = launch(
         'sweep',
         command=[
@@ -85,5 +86,8 @@ def test_compute_time_on_diagnostics_at_1khz(launch, probe, collision):
         f'ik_rate_node at 1 kHz ({collision or "defaults"}): '
         f"compute time p50 {last['compute_time_p50_us']} us, "
         f"p99 {last['compute_time_p99_us']} us, max {last['compute_time_max_us']} us, "
-        f"overruns {last['overruns']} of {last['periods']} periods"
+        f"overruns {last['overruns']} of {last['periods']} periods ({last['compute_backend']})"
     )
+    # the control period compiled (numba is pinned in requirements.txt), as the log says
+    assert 'control period: compiled by numba' in node.output(), node.output()
+    assert all(v['compute_backend'].startswith('compiled by numba') for v in seen), seen

@@ -1,8 +1,9 @@
 """The three nodes run without their optional and test-only dependencies: with ``coal``,
-``daqp``, ``ruckig``, ``mujoco``, ``viser`` and ``pinocchio`` made unimportable in the nodes'
-processes (a module of each name that raises ImportError, first on PYTHONPATH), jacobian_node
-answers a joint state with its Jacobian, wrench_node with its torques and ik_rate_node with
-commands (``check_collisions`` at its default: nothing checked, a warning naming coal); asked for
+``daqp``, ``ruckig``, ``numba``, ``mujoco``, ``viser`` and ``pinocchio`` made unimportable in
+the nodes' processes (a module of each name that raises ImportError, first on PYTHONPATH),
+jacobian_node answers a joint state with its Jacobian, wrench_node with its torques and
+ik_rate_node with commands (``check_collisions`` at its default: nothing checked, a warning
+naming coal; the control period in Python, which its log says); asked for
 what needs one of them (``check_collisions`` given true, ``solver: qp``), ik_rate_node refuses in
 a line that names the package."""
 
@@ -14,7 +15,7 @@ from ros_harness import urdf_path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-BLOCKED = ('coal', 'daqp', 'ruckig', 'mujoco', 'viser', 'pinocchio')
+BLOCKED = ('coal', 'daqp', 'ruckig', 'numba', 'mujoco', 'viser', 'pinocchio')
 START_TIMEOUT = 60.0
 UR5E_NAMES = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint',
               'wrist_2_joint', 'wrist_3_joint']  # fmt: skip
@@ -56,6 +57,7 @@ def test_the_nodes_run_without_optional_packages(launch, probe, tmp_path):
         assert 'Traceback' not in node.output(), node.output()
     # check_collisions at its default: nothing is checked without coal, and the log says so
     assert "'coal' package" in ik.output() and 'nothing is checked' in ik.output(), ik.output()
+    assert 'control period: Python' in ik.output(), ik.output()
 
 
 def test_what_needs_a_missing_package_is_refused_naming_it(launch, probe, tmp_path):

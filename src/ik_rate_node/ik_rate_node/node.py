@@ -120,6 +120,7 @@ class IkRateNode(Node):
         self.scene = Scene()
         self._collision_values = {}  # on /diagnostics: the collision geometry and pairs skipped
         self._collision_logged = None  # the last collision-geometry line logged
+        self._backend_logged = None  # the last 'control period: ...' line logged
         if self.settings.collision.scene:
             try:
                 self.scene = load_scene(self.settings.collision.scene)
@@ -215,6 +216,10 @@ class IkRateNode(Node):
         self._js_msg = JointState(name=list(order))
         self.joint_input.set_chain(chain)
         self._warn_limits(limits)
+        backend = self.pipeline.backend
+        if backend != self._backend_logged:
+            self._backend_logged = backend
+            self.get_logger().info(f'control period: {backend}')
 
     def _warn_misspelled(self):
         """A warning, once per name, for each given joint_limits.* key that is not a declared
@@ -373,6 +378,7 @@ class IkRateNode(Node):
                 {
                     'status': name,
                     **monitor.summary(time.perf_counter_ns()),
+                    'compute_backend': self._backend_logged or '',
                     **self._collision_values,
                 },
             )

@@ -15,6 +15,11 @@ singularity thresholds (so step 3 does nothing) and sigma_min in the solver's re
 undamped, pinv above its cutoff); q_dot is then the same solve through the damped normal
 equations (kinematics.solvers.damped_normal_solve), equal up to rounding.
 
+With ``compiled_kernels`` (and numba installed) that path takes its J from the generated kernel
+compiled by numba (kernels.compiled: the same expressions, the same bits) and the certificate's
+test and solve from one compiled loop (kernels.loops.certified_solve: a Cholesky solve of the
+same normal equations, equal up to rounding); the SVD stays the LAPACK call.
+
 The controller knows no joint limits: the command limiter (servo/limiter.py) is their one owner
 and bounds whatever the controller returns.
 """
@@ -28,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..dynamics.gravity import mass_matrix
-from ..kernels import ChainKernels
+from ..kernels import ChainKernels, loops
 from ..kinematics.solvers import (
     SolverConfig,
     adaptive_damping_squared,
@@ -82,6 +87,9 @@ class ControllerConfig:
     singularity_stop_threshold: float = 100.0
     singularity_hysteresis: float = 0.1
     tcp_offset: tuple = (0.0, 0.0, 0.0)
+    # the default configuration's kernel and loops compiled by numba (kernels.compiled,
+    # kernels.loops) when it is installed; False: the same arithmetic in Python
+    compiled_kernels: bool = False
 
 
 class StepResult:
@@ -194,7 +202,7 @@ class ResolvedRateController:
         # The Weyl certificate: the last full SVD's J (a list, J_ref) and how far J may move
         # from it (Frobenius norm) with the outcome known without an SVD (_certified_room).
         # None: no certificate for this solver (or not yet an SVD).
-        self._ref_J: Optional[list] = None
+        self._ref_J: Optional[Sequence[float]] = None
         self._room = -1.0
         self.certified_steps = 0  # steps that skipped the SVD (for tests and benchmarks)
         solver = self.config.solver
@@ -212,6 +220,16 @@ class ResolvedRateController:
             self._slowdown,
             float(self.config.singularity_stop_threshold),
         )
+        # the certificate's test and solve compiled (kernels.loops) when numba is there
+        compiled = self.config.compiled_kernels
+        self._loops = loops.compiled() if compiled and self._certifiable else None
+        self._ref_array = self._J_view.copy()
+        # the default configuration's J from the numba-compiled kernel (kernels), when asked
+        self._jacobian_into = (
+            self.kinematics.compiled_jacobian() if compiled and self._fast else None
+        )
+        self._tcp_array = np.array(self._tcp_list)
+        self._q_shape = (chain.dof,)
         k = min(6, chain.dof)
         self._cert_damping: Union[float, NDArray[np.float64]] = (
             self._cert_lam2 * np.eye(k) if self._cert_lam2 > 0.0 else 0.0
@@ -260,6 +278,16 @@ class ResolvedRateController:
         Returns:
             J, 6 x dof (linear rows first).
         """
+        jacobian_into = self._jacobian_into
+        if (
+            jacobian_into is not None
+            and isinstance(q, np.ndarray)
+            and q.dtype == np.float64
+            and q.shape == self._q_shape
+        ):  # the compiled kernel (the same bits), when it has one
+            out = np.empty(6 * self.chain.dof)
+            jacobian_into(np.ascontiguousarray(q), self._tcp_array, out)
+            return out.reshape(6, self.chain.dof)
         return self.kinematics.jacobian(q, self._tcp_list)
 
     def _condition(self, q: NDArray[np.float64]) -> float:
@@ -328,21 +356,42 @@ class ResolvedRateController:
         tw = twist_base.tolist() if isinstance(twist_base, np.ndarray) else twist_base
         if not max(map(abs, tw)) < NO_OVERFLOW_TWIST:
             return None
-        ql = q.tolist()
         tcp = self._tcp_list
-        Jl = self._kernel(*ql, *tcp)[0]
-        if not math.isfinite(sum(Jl)):
-            return None
+        jacobian_into = self._jacobian_into
+        Jl: Optional[Sequence[float]]
+        if jacobian_into is not None:  # the compiled kernel writes J into the buffer itself
+            if q.shape != self._q_shape:  # (it reads q unchecked) the reference path says why
+                return None
+            if not q.flags.c_contiguous:
+                q = np.ascontiguousarray(q)
+            if not jacobian_into(q, self._tcp_array, self._J_buffer):
+                return None
+            Jl = None
+        else:
+            Jl = self._kernel(*q.tolist(), *tcp)[0]
+            if not math.isfinite(sum(Jl)):
+                return None
+            self._J_buffer[:] = Jl
         dof = self.chain.dof
-        self._J_buffer[:] = Jl
         ref = self._ref_J
-        if ref is not None and not self._halted and math.dist(Jl, ref) < self._room:
-            # the Weyl certificate holds: no SVD (see _certified_room)
-            v = np.asarray(twist_base, dtype=float)
-            q_dot = damped_normal_solve(self._J_view, v, self._cert_damping)
-            if all(map(math.isfinite, q_dot.tolist())):
-                self.certified_steps += 1
-                return StepResult(q_dot, Singularity.CLEAR, None, 1.0, True, Jl)
+        if ref is not None and not self._halted:
+            # the Weyl certificate: no SVD while it holds (see _certified_room)
+            if self._loops is not None:
+                # the test and the solve in one compiled loop (kernels.loops)
+                v = np.asarray(twist_base, dtype=float)
+                q_dot = np.empty(dof)
+                if self._loops.certified_solve(
+                    self._J_view, self._ref_array, self._room, v, self._cert_lam2, q_dot
+                ):
+                    self.certified_steps += 1
+                    J_now = self._J_buffer.tolist() if Jl is None else Jl
+                    return StepResult(q_dot, Singularity.CLEAR, None, 1.0, True, J_now)
+            elif Jl is not None and math.dist(Jl, ref) < self._room:
+                v = np.asarray(twist_base, dtype=float)
+                q_dot = damped_normal_solve(self._J_view, v, self._cert_damping)
+                if all(map(math.isfinite, q_dot.tolist())):
+                    self.certified_steps += 1
+                    return StepResult(q_dot, Singularity.CLEAR, None, 1.0, True, Jl)
         U, s, Vt = svd_thin(self._J_view)
         cfg = self.config
         # inverse_gains, its common cases on the floats of s
@@ -366,18 +415,28 @@ class ResolvedRateController:
         q_dot = np.dot(Vt.T, g * np.dot(U.T, np.asarray(twist_base, dtype=float)))
         cond = s_max / s_min if s_min > SINGULAR_VALUE_FLOOR else math.inf
         if self._certifiable:
-            self._ref_J, self._room = Jl, self._certified_room(s_max, s_min)
+            self._ref_J, self._room = (
+                (Jl if Jl is not None else ()),
+                self._certified_room(s_max, s_min),
+            )
+            if self._loops is not None:
+                self._ref_array = self._J_view.copy()
         qdl = q_dot.tolist()
         if not all(map(math.isfinite, qdl)):
             return StepResult(np.zeros(dof), Singularity.CLEAR, cond, 0.0, False)
         moving_away = False
         if cond > self._slowdown or self._halted:
             h = max(dt, MIN_PROBE_STEP)
-            probe = [a + b * h for a, b in zip(ql, qdl)]
+            probe = [a + b * h for a, b in zip(q.tolist(), qdl)]
             if all(map(math.isfinite, probe)):
-                Jp = self._kernel(*probe, *tcp)[0]
-                if math.isfinite(sum(Jp)):
-                    self._J_buffer[:] = Jp
+                if jacobian_into is not None:
+                    finite = jacobian_into(np.array(probe), self._tcp_array, self._J_buffer)
+                else:
+                    Jp = self._kernel(*probe, *tcp)[0]
+                    finite = math.isfinite(sum(Jp))
+                    if finite:
+                        self._J_buffer[:] = Jp
+                if finite:
                     sp = singular_values(self._J_view).tolist()
                     cp = sp[0] / sp[-1] if sp[-1] > SINGULAR_VALUE_FLOOR else math.inf
                 else:

@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..collision.distance import SCENE, CollisionChecker, PairDistance
+from ..kernels import loops
 from ..settings import setting
 from .limits import Floats, stopping_speed
 
@@ -185,6 +186,7 @@ class CollisionLimit:
         max_acceleration: Floats,
         max_velocity: Floats,
         dt: float,
+        compiled: bool = False,
     ) -> None:
         """Args:
         checker: the collision checker of the chain and its scene.
@@ -192,6 +194,8 @@ class CollisionLimit:
         max_acceleration: per-joint acceleration limits (rad/s^2 or m/s^2; inf: none).
         max_velocity: per-joint velocity limits (rad/s or m/s).
         dt: the control period (s).
+        compiled: scale's arithmetic through kernels.loops.collision_scale compiled by numba
+            (when installed), within rounding of the numpy path.
         """
         self.checker = checker
         self.settings = settings
@@ -223,6 +227,10 @@ class CollisionLimit:
         self._inverse_amax = np.minimum(inverse, 1e300)
         self._minimum = math.inf
         self.last: Optional[CollisionScale] = None
+        made = loops.compiled() if compiled else None
+        self._loop = None if made is None else made.collision_scale
+        self._constants = np.zeros(8)  # collision_scale's constants
+        self._none = np.zeros(0)
 
     @property
     def _lag(self) -> float:
@@ -338,6 +346,8 @@ class CollisionLimit:
         if not len(G):
             self.last = CollisionScale(1.0, None, self._minimum, False)
             return self.last
+        if self._loop is not None:
+            return self._scale_compiled(wanted, dq, prev, measured)
         rate = G @ prev
         if measured is not None:
             np.fmin(rate, G @ measured, out=rate)
@@ -374,6 +384,36 @@ class CollisionLimit:
                     best, limiting = float(factors[k]), self._pairs[int(approaching[k])]
                     halted = best <= 0.0
         self.last = CollisionScale(max(best, 0.0), limiting or closest, closest_d, halted)
+        return self.last
+
+    def _scale_compiled(
+        self,
+        wanted: Optional[np.ndarray],
+        dq: np.ndarray,
+        prev: np.ndarray,
+        measured: Optional[np.ndarray],
+    ) -> CollisionScale:
+        """scale's arithmetic through kernels.loops.collision_scale (one loop over the pairs)."""
+        c = self._constants
+        c[0], c[1], c[2] = self._lag, self.dt, max(self.dt, self._mean_period)
+        c[3], c[4] = self.settings.collision_stop_margin, self._minimum
+        c[5], c[6], c[7] = DECELERATION_SHARE, MIN_APPROACH_SPEED, HALT_SCALE
+        none = self._none
+        w = none if wanted is None else np.ascontiguousarray(wanted, dtype=float)
+        assert self._loop is not None
+        best, limiting, closest, closest_d, halted = self._loop(
+            self._G,
+            self._distances,
+            self._thresholds,
+            np.ascontiguousarray(dq),
+            np.ascontiguousarray(prev),
+            none if measured is None else np.ascontiguousarray(measured),
+            w if w.ndim == 1 else none,
+            self._inverse_amax,
+            c,
+        )
+        pair = self._pairs[limiting if limiting >= 0 else closest]
+        self.last = CollisionScale(best, pair, closest_d, halted)
         return self.last
 
     def _prepare(

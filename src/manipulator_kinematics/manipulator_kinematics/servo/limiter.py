@@ -38,6 +38,8 @@ from typing import Iterable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from ..kernels import loops
+from ..kernels.loops import clip_in_band, stop_speed
 from .joint_limits import JointLimits
 from .limits import (
     RAMP_TOLERANCE,
@@ -47,7 +49,6 @@ from .limits import (
     PositionLimit,
     VelocityBox,
     VelocityLimit,
-    _stop_speed,
     intersect,
     scale_into,
     within_band,
@@ -89,26 +90,7 @@ def _box_within_band(
         vmax: the velocity limits.
     """
     for i, lo, hi in rows:
-        b = band_tol[i]
-        p = prev[i]
-        bl, bh = p - b, p + b
-        v = vmax[i]
-        h = v if v < hi else hi
-        if bl > h:
-            h = bl
-        if bh < h:
-            h = bh
-        nv = -v
-        m = nv if nv > lo else lo
-        if bh < m:
-            m = bh
-        if bl > m:
-            m = bl
-        x = out[i]
-        x = m if m > x else x
-        if h < x:
-            x = h
-        out[i] = x
+        out[i] = clip_in_band(out[i], lo, hi, prev[i], band_tol[i], vmax[i])
 
 
 class CommandLimiter:
@@ -122,6 +104,8 @@ class CommandLimiter:
         position_margin: distance kept from each position limit (rad or m).
         halt_all_on_limit: a joint at a position limit (within the margin, moving toward it)
             stops every joint, not only itself.
+        compiled: without Ruckig, step runs kernels.loops.limit_ramp compiled by numba (when
+            installed), the same bits as the Python path.
     """
 
     def __init__(
@@ -131,6 +115,7 @@ class CommandLimiter:
         smoothing: str = 'acceleration',
         position_margin: float = 0.0,
         halt_all_on_limit: bool = False,
+        compiled: bool = False,
     ):
         if smoothing not in SMOOTHING:
             raise ValueError(f"smoothing '{smoothing}' is not one of {list(SMOOTHING)}")
@@ -177,6 +162,23 @@ class CommandLimiter:
         self._band_l = self.acceleration.max_change
         self._band_tol = [b * (1.0 + RAMP_TOLERANCE) for b in self._band_l]
         self._prev = [0.0] * n
+        # without Ruckig, step runs the compiled twin of _step_ramp (kernels/loops.py) when
+        # numba is there: the same bits. Its state is _prev too; _prev_array is _prev as an
+        # array, valid while _prev is the list _prev_source (any other writer replaces _prev)
+        made = loops.compiled() if compiled and self._ruckig is None else None
+        self._loop = None if made is None else made.limit_ramp
+        self._table = np.empty((7, n))
+        if self._loop is not None:
+            pos = self.position
+            table = self._table
+            table[loops.UPPER], table[loops.LOWER] = pos.upper, pos.lower
+            table[loops.FAR], table[loops.ACCELERATION] = pos._far, pos.max_acceleration
+            table[loops.BAND], table[loops.BAND_TOL] = self._band_l, self._band_tol
+            table[loops.MAX_VELOCITY] = self._vmax_l
+        self._prev_array = np.zeros(n)
+        self._prev_source: Optional[list] = None
+        self._flags = np.zeros(n, dtype=np.int8)
+        self._no_q = np.empty(0)
 
     def stop_distance(self, speed: float, joint: int) -> float:
         """The longest distance joint ``joint`` covers while stopping from ``speed`` under this
@@ -352,6 +354,10 @@ class CommandLimiter:
             The command and what limited it.
         """
         n = self._n
+        if self._loop is not None:
+            out = self._step_compiled(wanted, q)
+            if out is not None:
+                return out
         target = None
         if wanted is not None:
             target = _float_list(wanted)
@@ -364,6 +370,37 @@ class CommandLimiter:
         if self._ruckig is None:
             return self._step_ramp(target, qf, known)
         return self._step_ruckig(target, qf, known)
+
+    def _step_compiled(
+        self,
+        wanted: Optional[Union[Sequence[float], np.ndarray]],
+        q: Optional[Union[Sequence[float], np.ndarray]],
+    ) -> Optional[LimitedCommand]:
+        """:meth:`step` through kernels.loops.limit_ramp (the compiled _step_ramp); None for
+        inputs that are not float64 vectors (or None), which the Python path then takes."""
+        w, qa = _contiguous_vector(wanted, self._no_q), _contiguous_vector(q, self._no_q)
+        if w is None or qa is None:
+            return None
+        prev_list = self._prev
+        if prev_list is not self._prev_source:
+            self._prev_array = np.array(prev_list, dtype=float)
+        out = np.empty(self._n)
+        flags = self._flags
+        assert self._loop is not None
+        ramped, scale, held_count = self._loop(
+            w, qa, self._table, self._prev_array, self.dt, self.halt_all_on_limit, out, flags
+        )
+        held: tuple = ()
+        if held_count:
+            names = self.limits.names
+            held = tuple(
+                names[i]
+                for i, f in enumerate(flags.tolist())
+                if f & (loops.STOPPED | loops.CLIPPED)
+            )
+        self._prev_array = out.copy()  # (the caller owns out)
+        self._prev = self._prev_source = out.tolist()
+        return LimitedCommand(out, ramped, held, scale)
 
     def _stop_and_scale(self, target: list, qf: list, known: bool) -> tuple:
         """The first pass of step: a joint at a position limit moving toward it stops (all of
@@ -467,8 +504,8 @@ class CommandLimiter:
                 du, dl = up[i] - x, x - lo_l[i]
                 f = far[i]
                 if du < f or dl < f:
-                    hi = _stop_speed(du, acc[i], dt) if du < f else math.inf
-                    lo = -_stop_speed(dl, acc[i], dt) if dl < f else -math.inf
+                    hi = stop_speed(du, acc[i], dt) if du < f else math.inf
+                    lo = -stop_speed(dl, acc[i], dt) if dl < f else -math.inf
                     bounded.append((i, lo, hi))
                     c = lo if lo > t else t
                     if hi < c:
@@ -598,6 +635,18 @@ class CommandLimiter:
         if s >= 1.0:
             return list(target), False
         return [p + s * (t - p) for t, p in zip(target, prev)], True
+
+
+def _contiguous_vector(
+    values: Optional[Union[Sequence[float], np.ndarray]], empty: np.ndarray
+) -> Optional[np.ndarray]:
+    """``values`` as a C-contiguous float64 vector for the compiled loop (``empty`` for None), or
+    None when it is not a float64 vector (the Python path then takes it)."""
+    if values is None:
+        return empty
+    if isinstance(values, np.ndarray) and values.dtype == np.float64 and values.ndim == 1:
+        return values if values.flags.c_contiguous else np.ascontiguousarray(values)
+    return None
 
 
 def _float_list(values: Union[Sequence[float], np.ndarray]) -> list:

@@ -32,6 +32,8 @@ from typing import NamedTuple, Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..kernels.loops import stop_speed
+
 #: per-joint values: a sequence of floats or a 1-D array
 Floats = Union[Sequence[float], np.ndarray]
 
@@ -194,17 +196,6 @@ def jerk_stopping_speed(
     return np.maximum(np.minimum(v, d / dt), 0.0)
 
 
-def _stop_speed(d: float, a: float, dt: float) -> float:
-    """stopping_speed for one joint on Python floats (the control loop's hot path)."""
-    if d <= 0.0:
-        return 0.0
-    step_bound = d / dt
-    if a == math.inf:
-        return step_bound
-    ramp = max(math.sqrt(2.0 * a * d) - 0.5 * a * dt, min(a * dt, step_bound))
-    return min(step_bound, ramp)
-
-
 def _jerk_stop_speed(d: float, a: float, j: float, dt: float) -> float:
     """jerk_stopping_speed for one joint on Python floats."""
     if d <= 0.0:
@@ -312,9 +303,9 @@ class PositionLimit(JointVelocityLimit):
             for i in range(n):
                 du, dl = up[i] - q[i], q[i] - lo[i]
                 if du < far[i]:
-                    high[i] = _stop_speed(du, acc[i], dt)
+                    high[i] = stop_speed(du, acc[i], dt)
                 if dl < far[i]:
-                    low[i] = -_stop_speed(dl, acc[i], dt)
+                    low[i] = -stop_speed(dl, acc[i], dt)
         return VelocityBox(low, high)
 
     def at_limit(self, q: Optional[Sequence[float]], q_dot: Sequence[float]) -> list:

@@ -22,6 +22,7 @@ from ..control.nullspace import objective_velocity
 from ..control.pose_tracking import pose_error, tracking_twist
 from ..control.qp_velocity import HAVE_DAQP, NO_DAQP, solve_velocity_qp
 from ..control.resolved_rate import ResolvedRateController, Singularity, StepResult
+from ..kernels import loops
 from ..model.chain import SerialChain
 from ..model.scene import Scene
 from .collision_limit import CollisionLimit, CollisionScale
@@ -126,6 +127,7 @@ class MotionPipeline:
             settings.limiter.smoothing,
             settings.control.joint_limit_margin,
             settings.control.halt_all_on_limit,
+            compiled=settings.control.compiled_kernels,
         )
         qp = solve_velocity_qp if settings.control.solver == 'qp' else None
         if check_motion and self.limiter is not None:
@@ -141,7 +143,12 @@ class MotionPipeline:
         checker = self.collision_checker
         if settings.collision.check_collisions and checker is not None and checker.links:
             self.collision = CollisionLimit(
-                checker, settings.collision, limits.max_acceleration, limits.max_velocity, self.dt
+                checker,
+                settings.collision,
+                limits.max_acceleration,
+                limits.max_velocity,
+                self.dt,
+                compiled=settings.control.compiled_kernels,
             )
         else:
             self.collision = None
@@ -241,6 +248,14 @@ class MotionPipeline:
         """
         self._paused = bool(paused)
         self.policy.pause(paused)
+
+    @property
+    def backend(self) -> str:
+        """What runs this pipeline's period: 'compiled by numba <version>' (the Jacobian kernel
+        and the loops of kernels.loops) or 'Python (<why>)'."""
+        if not self.settings.control.compiled_kernels:
+            return 'Python (compiled_kernels is false)'
+        return loops.backend()
 
     @property
     def previous(self) -> np.ndarray:

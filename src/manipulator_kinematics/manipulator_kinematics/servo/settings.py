@@ -169,6 +169,12 @@ class ControlSettings:
     singularity_hysteresis: float = setting(
         0.1, 'A stop is released below stop_threshold*(1-hysteresis).', low=0.0, high=0.9
     )
+    compiled_kernels: bool = setting(
+        True,
+        'Run the control period\'s Jacobian and loops compiled by numba (when installed; '
+        'compiled at model load, cached on disk); false or without numba: the same '
+        'arithmetic in Python.',
+    )
 
 
 @dataclass(frozen=True)
