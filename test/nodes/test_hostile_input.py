@@ -91,9 +91,9 @@ def assert_one_line_refusal(node, text, code=1):
 
 
 # ------------------------------------------------------------------ case 1: big URDF on the topic
-def _ik_rate_on_topic(launch, probe):
+def _ik_rate_on_topic(launch, probe, env=None):
     description = probe.publisher(String, '/robot_description', LATCHED)
-    node = launch('ik_rate_node', params={'rate': 100.0})
+    node = launch('ik_rate_node', params={'rate': 100.0}, env=env)
     commands = probe.subscribe(JointState, '/ik_rate_node/joint_command')
     diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
     description.publish(String(data=open(urdf_path('ur5e')).read()))
@@ -127,6 +127,22 @@ def test_description_within_the_caps_is_built_off_the_executor(launch, probe):
     assert list(commands[-1].name) == [f'j{i}' for i in range(100)]
     # the old model's zero commands kept going out while the new one was built
     assert largest_gap(commands) < 1.0, largest_gap(commands)  # the swap itself, not a build
+    assert node.alive()
+
+
+def test_a_new_model_is_compiled_off_the_executor(launch, probe, tmp_path):
+    """With an empty kernel cache, a 20-joint model from the topic has its Jacobian compiled by
+    numba (about 3 s) on the model's worker thread: the old model's commands keep going out,
+    and the log says the new period is compiled."""
+    node, description, commands, _ = _ik_rate_on_topic(
+        launch, probe, env={'MANIPULATOR_KINEMATICS_CACHE': str(tmp_path)}
+    )
+    del commands[:-1]
+    description.publish(String(data=serial_urdf(20)))
+    assert probe.spin_until(lambda: commands and len(commands[-1].name) == 20, 60.0)
+    assert largest_gap(commands) < 1.0, largest_gap(commands)
+    assert any(tmp_path.glob('kernels/jacobian_*.py'))  # compiled, not found in a cache
+    assert node.output().count('control period: compiled by numba') >= 1, node.output()
     assert node.alive()
 
 

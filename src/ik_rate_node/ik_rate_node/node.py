@@ -30,6 +30,7 @@ from visualization_msgs.msg import MarkerArray
 
 from manipulator_kinematics import FrameError
 from manipulator_kinematics.collision.geometry import HAVE_COAL, NO_COAL
+from manipulator_kinematics.kernels import ChainKernels, loops
 from manipulator_kinematics.model.scene import Scene, SceneError, load_scene
 from manipulator_kinematics.servo.commands import JogCommand, PoseCommand, TwistCommand
 from manipulator_kinematics.servo.joint_limits import FIELD_NAMES, limits_from, settings_for
@@ -140,7 +141,7 @@ class IkRateNode(Node):
         )
         self._distance_msg = Float64()
         self.model = RobotModelSource(
-            self, p, self.reporter, self._on_model, with_description=True
+            self, p, self.reporter, self._on_model, prepare=self._prepare, with_description=True
         )
         p.on_change(self._on_parameters)
         self.compute_time = ComputeTimeMonitor(self.dt)
@@ -148,6 +149,15 @@ class IkRateNode(Node):
         self.timer = self.create_timer(self.dt, self._tick)
 
     # ------------------------------------------------------------------ model and parameters
+    def _prepare(self, chain):
+        """On the model's worker thread (a model from the topic): the generated kernels and,
+        with compiled_kernels, numba's machine code for them and the loops, so that the
+        executor, which keeps the old model's commands going out, never waits for a compile."""
+        kernels = ChainKernels(chain)
+        if self.settings.control.compiled_kernels:
+            loops.compiled()
+            kernels.compiled_jacobian()
+
     def _collision_checker(self, chain, description):
         """The chain's collision geometry and the scene, or None: without <collision> elements
         on the chain, and at the default check_collisions without coal (a check_collisions

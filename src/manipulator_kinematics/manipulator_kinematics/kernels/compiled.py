@@ -59,6 +59,10 @@ def _compile(
     return namespace
 
 
+# Chains with more variables than this keep the Python kernel: numba's compile time grows with
+# the generated code, about 0.15 s per variable here (1.0 s for 7, 6.0 s for 40), and an arm
+# has far fewer
+MAX_COMPILED_VARIABLES = 24
 # chain -> the numba-compiled jacobian_into (ChainKernels.compiled_jacobian), or None where it
 # could not be built
 _COMPILED_JACOBIANS: 'weakref.WeakKeyDictionary[SerialChain, Optional[Kernel]]' = (
@@ -118,9 +122,10 @@ def jacobian_into_source(chain: SerialChain) -> str:
 def _build_compiled_jacobian(chain: SerialChain) -> Optional[Kernel]:
     """jacobian_into compiled by numba from a module file in kernel_cache_dir() (numba caches
     the machine code beside it, so a later process loads it instead of compiling); None when
-    numba is off or missing, the cache directory cannot be written or numba fails on the code
-    (the Python kernel then runs)."""
-    if not loops.COMPILED:
+    numba is off or missing, the chain has more than MAX_COMPILED_VARIABLES variables, the
+    cache directory cannot be written or numba fails on the code (the Python kernel then
+    runs)."""
+    if not loops.COMPILED or chain.dof > MAX_COMPILED_VARIABLES:
         return None
     source = jacobian_into_source(chain)
     if {'nan', 'inf'} & set(_IDENT.findall(source)):
@@ -193,7 +198,8 @@ class ChainKernels:
     def compiled_jacobian(self) -> Optional[Kernel]:
         """The numba-compiled ``jacobian_into(q, tcp, out) -> finite`` of this chain
         (:func:`jacobian_into_source`; built on the first call, then shared by every
-        ChainKernels of the chain), or None without numba.
+        ChainKernels of the chain), or None without numba or for a chain of more than
+        MAX_COMPILED_VARIABLES variables.
 
         Returns:
             The compiled function: q (dof float64), tcp (3 float64) and out (6 * dof float64)

@@ -255,7 +255,11 @@ class MotionPipeline:
         and the loops of kernels.loops) or 'Python (<why>)'."""
         if not self.settings.control.compiled_kernels:
             return 'Python (compiled_kernels is false)'
-        return loops.backend()
+        backend = loops.backend()
+        ctl = self.controller
+        if loops.compiled() is not None and ctl._fast and ctl._jacobian_into is None:
+            backend += ' (the Jacobian in Python: too many variables, or no kernel cache)'
+        return backend
 
     @property
     def previous(self) -> np.ndarray:
