@@ -67,6 +67,31 @@ def stop_speed(d: float, a: float, dt: float) -> float:
     return x if x < step_bound else step_bound
 
 
+def ramp_factor(s: float, t: float, p: float, b: float, tolerance: float) -> float:
+    """The acceleration ramp's factor so far, ``s``, lowered for one joint whose change
+    ``|t - p|`` exceeds its band (up to the ramp's rounding ``tolerance``, the change is within
+    it and the target is reached exactly): ``min(s, b / |t - p|)``.
+
+    Args:
+        s: the factor over the joints before this one (1.0 to start).
+        t: the joint's target command.
+        p: its last command.
+        b: its band (the most a command may change in a period).
+        tolerance: the band with the ramp's rounding tolerance.
+
+    Returns:
+        The factor in [0, 1].
+    """
+    size = t - p
+    if size < 0.0:
+        size = -size
+    if size > tolerance:
+        r = b / size
+        if r < s:
+            return r
+    return s
+
+
 def clip_in_band(x: float, lo: float, hi: float, p: float, b: float, v: float) -> float:
     """``x`` clipped to the velocity limit ``v``, the position bound [lo, hi] and the
     acceleration band [p - b, p + b] around the last command ``p``; where they conflict the
@@ -208,13 +233,7 @@ def limit_ramp(
                     held += 1
                 t = c
         out[i] = t
-        size = t - prev[i]
-        if size < 0.0:
-            size = -size
-        if size > band_tol[i]:
-            r = band[i] / size
-            if r < s:
-                s = r
+        s = _ramp_factor_c(s, t, prev[i], band[i], band_tol[i])
     # 3. the ramp; the box again within the band for the joints with a position bound
     ramped = s < 1.0
     if ramped:
@@ -462,7 +481,7 @@ def collision_scale(
 
 
 # what limit_ramp calls: the functions above, or their compiled versions once compiled() ran
-_stop_speed_c, _clip_in_band_c = stop_speed, clip_in_band
+_stop_speed_c, _clip_in_band_c, _ramp_factor_c = stop_speed, clip_in_band, ramp_factor
 
 
 class CompiledLoops(NamedTuple):
@@ -498,7 +517,8 @@ def compiled() -> Optional[CompiledLoops]:
     Returns:
         The compiled functions, or None.
     """
-    global COMPILED, _COMPILED, _stop_speed_c, _clip_in_band_c, _nan_max, _nan_min, _fmin
+    global COMPILED, _COMPILED, _stop_speed_c, _clip_in_band_c, _ramp_factor_c
+    global _nan_max, _nan_min, _fmin
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
     try:
@@ -511,6 +531,7 @@ def compiled() -> Optional[CompiledLoops]:
         return numba.njit(cache=True, nogil=True)(function)
 
     _stop_speed_c, _clip_in_band_c = jit(stop_speed), jit(clip_in_band)
+    _ramp_factor_c = jit(ramp_factor)
     _nan_max, _nan_min, _fmin = jit(_nan_max), jit(_nan_min), jit(_fmin)
     loops = CompiledLoops(jit(limit_ramp), jit(certified_solve), jit(collision_scale))
     n = 2

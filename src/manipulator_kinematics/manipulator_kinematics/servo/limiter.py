@@ -39,7 +39,7 @@ from typing import Iterable, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from ..kernels import loops
-from ..kernels.loops import clip_in_band, stop_speed
+from ..kernels.loops import clip_in_band, ramp_factor, stop_speed
 from .joint_limits import JointLimits
 from .limits import (
     RAMP_TOLERANCE,
@@ -512,23 +512,11 @@ class CommandLimiter:
                         c = hi
                     t = c
                 clipped.append(t)
-                size = t - prev[i]
-                if size < 0.0:
-                    size = -size
-                if size > band_tol[i]:
-                    r = band[i] / size
-                    if r < s:
-                        s = r
+                s = ramp_factor(s, t, prev[i], band[i], band_tol[i])
         else:
             clipped = target
             for t, p, b, bt in zip(target, prev, band, band_tol):
-                size = t - p
-                if size < 0.0:
-                    size = -size
-                if size > bt:
-                    r = b / size
-                    if r < s:
-                        s = r
+                s = ramp_factor(s, t, p, b, bt)
         names = self.limits.names
         if bounded:
             # held: the stopped joints and those the clip changed (only a bounded joint can be)
