@@ -210,7 +210,8 @@ def time_stages(chain, reference, qs, twists):
         'policy.submit (with the TwistCommand)',
         'policy.decide',
         'generated FK + J compiled (numba, into the array)',
-        'certified test and solve compiled (numba, Cholesky)',
+        'spectral certificate and solve compiled (numba, Cholesky)',
+        'SVD solve compiled (numba: LAPACK gesdd, gains and products)',
         'limiter.step in Python',
     )
     python_limiter = CommandLimiter(pipe.limits, 0.01, 'acceleration')
@@ -218,6 +219,7 @@ def time_stages(chain, reference, qs, twists):
     compiled = loops.compiled()
     assert jacobian_into is not None and compiled is not None, 'numba is not installed'
     buffer, tcp_array, solved = np.empty(6 * dof), np.array(tcp), np.empty(dof)
+    s_buffer = np.empty(min(6, dof))
     times = {n: [] for n in names}
     look_ahead = 0
     now = 0
@@ -260,7 +262,9 @@ def time_stages(chain, reference, qs, twists):
         t.append(clock())
         jacobian_into(q, tcp_array, buffer)
         t.append(clock())
-        compiled.certified_solve(A, A, 1.0, v, 0.0, solved)
+        compiled.spectral_solve(A, v, 0.0, 30.0, 0.0, solved)
+        t.append(clock())
+        compiled.svd_solve(A, v, loops.ADAPTIVE_DLS, 0.05, 0.04, 0.1, 1e-4, solved, s_buffer)
         t.append(clock())
         python_limiter.step(out.q_dot, q)
         t.append(clock())
@@ -268,7 +272,7 @@ def time_stages(chain, reference, qs, twists):
         for name, dt in zip(names, [d[0], d[2], *d[3:]]):
             times[name].append(dt)
         look_ahead += sv[0] / sv[-1] > s.control.singularity_slowdown_threshold
-    share = look_ahead / len(qs)
+    share = look_ahead / len(qs), ctl.certified_steps / len(qs)
     return [(name, np.median(times[name]) / 1e3) for name in names], share
 
 
@@ -321,7 +325,8 @@ def main():
             stages, share = time_stages(chain, reference, qs, twists)
             for name, t in stages:
                 print(f'| {robot} | {name} | {t:.1f} |')
-            print(f'| {robot} | share of periods with the look-ahead SVD | {share:.2f} |')
+            print(f'| {robot} | share of periods with the look-ahead SVD | {share[0]:.2f} |')
+            print(f'| {robot} | share of periods certified (no SVD) | {share[1]:.2f} |')
         return
     print(
         '| robot | set | solver | smoothing | p50 (µs) | p99 (µs) | p50 / naive p50 | '

@@ -12,14 +12,10 @@ from ros_harness import urdf_path
 
 import manipulator_kinematics as mk
 from manipulator_kinematics.control import resolved_rate as rr
-from manipulator_kinematics.kernels.loops import stop_speed
+from manipulator_kinematics.kernels.loops import jerk_stop_speed, stop_speed
 from manipulator_kinematics.servo.joint_limits import JointLimits, limits_from, settings_for
 from manipulator_kinematics.servo.limiter import CommandLimiter
-from manipulator_kinematics.servo.limits import (
-    _jerk_stop_speed,
-    jerk_stopping_speed,
-    stopping_speed,
-)
+from manipulator_kinematics.servo.limits import jerk_stopping_speed, stopping_speed
 
 DT = 0.01
 N = 4
@@ -224,7 +220,7 @@ def test_limits_from_ros2_control_parameters_override_the_urdf():
 def test_scalar_stop_speeds_equal_the_array_ones(d, a, j, dt):
     assert stop_speed(d, a, dt) == pytest.approx(float(stopping_speed(d, a, dt)), abs=1e-12)
     assert stop_speed(d, math.inf, dt) == pytest.approx(max(d, 0.0) / dt, abs=1e-12)
-    assert _jerk_stop_speed(d, a, j, dt) == pytest.approx(
+    assert jerk_stop_speed(d, a, j, dt) == pytest.approx(
         float(jerk_stopping_speed(d, a, j, dt)), abs=1e-12
     )
 

@@ -3,10 +3,12 @@ default configuration (ResolvedRateController.step) against reference_step (raw_
 numpy.linalg.svd), the fused CommandLimiter.step against reference_step (limits.py's boxes
 composed stage by stage), and svd_thin / singular_values against numpy.linalg.svd; each fast
 path in Python and compiled by numba (compiled_kernels: the generated Jacobian kernel,
-kernels.loops). The fast paths do the same floating-point operations in the same order, so the
-results are compared exactly (to 0, inside the 1e-12 allowed), except the controller's steps
-under the Weyl certificate (the normal equations instead of the SVD: LU in Python, Cholesky
-compiled), held to 1e-10 relative along joint sweeps."""
+kernels.loops). The Python fast paths and the compiled limiter and Jacobian do the same
+floating-point operations in the same order, so the results are compared exactly (to 0, inside
+the 1e-12 allowed). The controller's certified steps (the normal equations instead of the SVD:
+LU under Weyl's certificate in Python, Cholesky under the spectral one compiled) and its
+compiled SVD solve (LAPACK's singular values, the products as loops) are held to 1e-10
+relative, their singular values, decisions and condition numbers exactly."""
 
 import math
 
@@ -20,11 +22,12 @@ from manipulator_kinematics.control.resolved_rate import (
     ResolvedRateController,
     Singularity,
 )
-from manipulator_kinematics.kernels import ChainKernels
+from manipulator_kinematics.kernels import ChainKernels, loops
 from manipulator_kinematics.kinematics.solvers import (
     SolverConfig,
     damped_normal_solve,
     singular_values,
+    solve_task,
     svd_thin,
 )
 from manipulator_kinematics.servo.joint_limits import JointLimits
@@ -64,6 +67,86 @@ def test_damped_normal_solve_is_the_svd_solve(shape):
         _assert_close(damped_normal_solve(J, v, damping), expected, k, rtol=1e-11)
         if lam2 == 0.0:
             _assert_close(damped_normal_solve(J, v), np.linalg.pinv(J) @ v, k, rtol=1e-11)
+
+
+def _with_singular_values(rng, m, n, sigma):
+    """A random m x n matrix U diag(sigma) V^T with the given singular values."""
+    k = min(m, n)
+    U = np.linalg.qr(rng.normal(size=(m, k)))[0]
+    V = np.linalg.qr(rng.normal(size=(n, k)))[0]
+    return np.ascontiguousarray(U @ np.diag(sigma) @ V.T), U, V
+
+
+@pytest.mark.parametrize('shape', [(6, 6), (6, 7), (6, 3)])
+@pytest.mark.parametrize('floor', [0.0, 0.05])
+def test_spectral_certificate_holds_only_inside_its_bounds(shape, floor):
+    """kernels.loops.spectral_solve on matrices built from chosen singular values (condition
+    numbers from 1 to 300 around the cap 30, sigma_min around the floor): it never certifies a J
+    with cond >= cap or sigma_min <= floor; it certifies nearly every J well inside both (its
+    power-iteration bound on sigma_max^2 fails, rarely, where the two largest singular values
+    are close); its q_dot is sum sigma_i / (sigma_i^2 + lambda^2) v_i u_i^T v of the built
+    factors."""
+    compiled = loops.compiled()
+    assert compiled is not None
+    rng = np.random.default_rng([shape[0], shape[1], int(floor * 100)])
+    m, n = shape
+    k = min(m, n)
+    cap = 30.0
+    inside = certified_inside = 0
+    for trial in range(1500):
+        cond = 10.0 ** rng.uniform(0.0, math.log10(300.0))
+        s_min = 10.0 ** rng.uniform(-2.0, 0.0)
+        sigma = np.sort(s_min * cond ** rng.random(k))[::-1]
+        sigma[0], sigma[-1] = s_min * cond, s_min
+        if trial % 3 == 0:  # the two largest nearly equal: the power iteration's hard case
+            sigma[1] = sigma[0] * (1.0 - 10.0 ** rng.uniform(-6, -1))
+        J, U, V = _with_singular_values(rng, m, n, sigma)
+        v = rng.normal(size=m)
+        lam2 = float(rng.choice([0.0, 0.0025]))
+        q_dot = np.full(n, np.nan)
+        ok = compiled.spectral_solve(J, v, lam2, cap, floor, q_dot)
+        if ok:
+            assert cond < cap and s_min > floor, (trial, cond, s_min)
+            expected = V @ (sigma / (sigma * sigma + lam2) * (U.T @ v))
+            _assert_close(q_dot, expected, trial, rtol=1e-10)
+        if cond < 0.9 * cap and s_min > 1.1 * floor:
+            inside += 1
+            certified_inside += ok
+    assert inside > 300 and certified_inside > 0.97 * inside, (certified_inside, inside)
+
+
+@pytest.mark.parametrize('shape', [(6, 6), (6, 7), (6, 3)])
+@pytest.mark.parametrize('solver', ['pinv', 'dls', 'adaptive_dls'])
+def test_compiled_svd_solve_is_the_solver(shape, solver):
+    """kernels.loops.svd_solve against kinematics.solvers.solve_task (numpy's SVD and products)
+    on random J, well conditioned to singular: the same singular values (the same LAPACK
+    driver), q_dot to 1e-10 relative."""
+    compiled = loops.compiled()
+    assert compiled is not None
+    config = SolverConfig(solver=solver, singularity_epsilon=0.05, pinv_cutoff=1e-3)
+    kind = {'pinv': loops.PINV, 'dls': loops.DLS, 'adaptive_dls': loops.ADAPTIVE_DLS}[solver]
+    rng = np.random.default_rng([shape[0], shape[1], len(solver)])
+    m, n = shape
+    k = min(m, n)
+    for trial in range(300):
+        sigma = np.sort(10.0 ** rng.uniform(-5.0, 0.5, k))[::-1]
+        J, _, _ = _with_singular_values(rng, m, n, sigma)
+        v = rng.normal(size=m)
+        q_dot, s = np.empty(n), np.empty(k)
+        assert compiled.svd_solve(
+            J,
+            v,
+            kind,
+            config.damping,
+            config.singularity_epsilon,
+            config.lambda_max,
+            config.pinv_cutoff,
+            q_dot,
+            s,
+        )
+        expected, s_ref, _ = solve_task(J, v, config)
+        assert np.array_equal(s, s_ref), trial
+        _assert_close(q_dot, expected, trial, rtol=1e-10)
 
 
 @pytest.mark.parametrize('robot', ['ur5e', 'panda', 'iiwa14', 'planar3'])
@@ -141,9 +224,9 @@ def test_controller_fast_step_is_the_reference_step(robot, solver, compiled):
         dt = float(rng.choice([1e-4, DT, 0.1]))
         certified = fast.certified_steps
         a, b = fast.step(q, twist, dt), reference.reference_step(q, twist, dt)
-        if fast.certified_steps == certified:  # the SVD taken: the same operations
+        if fast.certified_steps == certified and not compiled:  # the same operations
             assert np.array_equal(a.q_dot, b.q_dot), k
-        else:  # the Weyl certificate (rare between independent configurations): rounding
+        elif not np.array_equal(a.q_dot, b.q_dot):  # a certificate, the compiled SVD solve
             _assert_close(a.q_dot, b.q_dot, k)
         assert (a.singularity, a.condition_number, a.scale, a.valid) == (
             b.singularity,
@@ -154,6 +237,8 @@ def test_controller_fast_step_is_the_reference_step(robot, solver, compiled):
         assert fast._halted == reference._halted
         states.add(a.singularity)
     assert len(states) == 3  # clear, decelerate and halt all reached
+    if compiled:  # the spectral certificate holds between independent configurations
+        assert fast.certified_steps > 0.1 * len(qs), fast.certified_steps
 
 
 def _assert_close(a, b, k, rtol=1e-10):
@@ -218,12 +303,15 @@ def _wrist_sweep(config, start, stop, seed):
         yield k, fast, q, fast.certified_steps > certified, a, b
 
 
-def test_controller_certificate_never_skips_a_decision_near_a_threshold():
+@pytest.mark.parametrize('compiled', [False, True])
+def test_controller_certificate_never_skips_a_decision_near_a_threshold(compiled):
     """Sweep states approaching the UR5e's wrist singularity (q5 -> 0) slowly: the condition
     number crosses the slowdown threshold while the certificate is in use; every period's
     singularity state and scale are the reference's, and the certificate stops before the
     threshold (no certified step has cond above the certified cap)."""
-    config = ControllerConfig(solver=SolverConfig(solver='adaptive_dls'))
+    config = ControllerConfig(
+        solver=SolverConfig(solver='adaptive_dls'), compiled_kernels=compiled
+    )
     seen, states = [], set()
     for k, _, _, certified, a, b in _wrist_sweep(config, 0.6, 1e-4, seed=5):
         assert (a.singularity, a.scale) == (b.singularity, b.scale), k
@@ -236,7 +324,8 @@ def test_controller_certificate_never_skips_a_decision_near_a_threshold():
 
 
 @pytest.mark.parametrize('solver', ['adaptive_dls', 'pinv'])
-def test_controller_certificate_stops_before_the_solver_regime_changes(solver):
+@pytest.mark.parametrize('compiled', [False, True])
+def test_controller_certificate_stops_before_the_solver_regime_changes(solver, compiled):
     """With singularity thresholds out of the way (slowdown 1000, stop 2000: the certificate's
     own cap, cond 100, governs) and a large adaptive_dls epsilon / pinv cutoff, sigma_min
     crosses the solver's floor while the certificate is in use: no certified step has
@@ -247,6 +336,7 @@ def test_controller_certificate_stops_before_the_solver_regime_changes(solver):
         solver=SolverConfig(solver=solver, singularity_epsilon=floor, pinv_cutoff=floor),
         singularity_slowdown_threshold=1000.0,
         singularity_stop_threshold=2000.0,
+        compiled_kernels=compiled,
     )
     certified_sigma, below = [], 0
     for k, fast, q, certified, _, _ in _wrist_sweep(config, 1.2, 1e-3, seed=11):
@@ -316,12 +406,13 @@ def _positions(rng, k, q):
 @pytest.mark.parametrize('halt_all', [False, True])
 @pytest.mark.parametrize('compiled', [False, True])
 def test_limiter_fused_step_is_the_reference_step(smoothing, margin, halt_all, compiled):
-    """The fused Python step and, without Ruckig, its compiled twin (kernels.loops.limit_ramp)
-    against the reference: the same bits."""
+    """The fused Python step and its compiled twin (kernels.loops: limit_ramp without Ruckig,
+    ruckig_target and ruckig_box around Ruckig's update) against the reference: the same bits."""
     rng = np.random.default_rng([len(smoothing), int(margin * 100), int(halt_all)])
     fast = CommandLimiter(LIMITS, DT, smoothing, margin, halt_all, compiled=compiled)
     reference = CommandLimiter(LIMITS, DT, smoothing, margin, halt_all)
     assert (fast._loop is not None) == (compiled and smoothing != 'ruckig')
+    assert (fast._ruckig_loops is not None) == (compiled and smoothing == 'ruckig')
     q = np.zeros(N)
     for k in range(3000):
         w = _wanted(rng, k)

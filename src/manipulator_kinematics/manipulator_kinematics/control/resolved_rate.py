@@ -9,16 +9,20 @@ One :meth:`ResolvedRateController.step` does, in order:
    falls below singularity_stop_threshold * (1 - singularity_hysteresis).
 
 In the default configuration (no weighting, null-space motion or task mask) step 2 skips the
-SVD while a Weyl certificate holds: since the last SVD, of J_ref, J has moved by d = ||J -
-J_ref||_F little enough that |sigma_i(J) - sigma_i(J_ref)| <= d keeps cond(J) below the
-singularity thresholds (so step 3 does nothing) and sigma_min in the solver's regime (adaptive_dls
-undamped, pinv above its cutoff); q_dot is then the same solve through the damped normal
-equations (kinematics.solvers.damped_normal_solve), equal up to rounding.
+SVD while a certificate proves that cond(J) stays below the singularity thresholds (so step 3
+does nothing) and sigma_min in the solver's regime (adaptive_dls undamped, pinv above its
+cutoff); q_dot is then the same solve through the damped normal equations, equal up to rounding.
+In Python the certificate is Weyl's: since the last SVD, of J_ref, J has moved by d = ||J -
+J_ref||_F little enough that |sigma_i(J) - sigma_i(J_ref)| <= d keeps cond(J) and sigma_min
+where they must be (kinematics.solvers.damped_normal_solve then solves).
 
 With ``compiled_kernels`` (and numba installed) that path takes its J from the generated kernel
-compiled by numba (kernels.compiled: the same expressions, the same bits) and the certificate's
-test and solve from one compiled loop (kernels.loops.certified_solve: a Cholesky solve of the
-same normal equations, equal up to rounding); the SVD stays the LAPACK call.
+compiled by numba (kernels.compiled: the same expressions, the same bits) and the certificate
+from this period's J alone, in one compiled loop (kernels.loops.spectral_solve: Cholesky
+factorisations of J J^T shifted by bounds on its eigenvalues, then a Cholesky solve of the same
+normal equations), so that it holds between independent configurations too; where it does not,
+LAPACK's SVD is called from machine code with the gains and products as loops
+(kernels.loops.svd_solve: the same singular values, q_dot up to rounding).
 
 The controller knows no joint limits: the command limiter (servo/limiter.py) is their one owner
 and bounds whatever the controller returns.
@@ -54,7 +58,7 @@ NO_OVERFLOW_TWIST = 1e150
 SINGULAR_VALUE_FLOOR = 1e-12
 # the singularity look-ahead probes q + q_dot * max(dt, this) (s)
 MIN_PROBE_STEP = 1e-3
-# The Weyl certificate (ResolvedRateController._step_plain) skips the SVD only while cond(J)
+# Either certificate (ResolvedRateController._step_plain) skips the SVD only while cond(J)
 # stays provably below this (and below the singularity thresholds): the normal equations it
 # solves instead have cond(J)^2 <= 1e4, so their rounding stays near 1e-12 relative.
 CERTIFIED_CONDITION_CAP = 100.0
@@ -98,7 +102,7 @@ class StepResult:
     inf: singular), ``scale`` (the singularity stage's factor on q_dot, in [0, 1]) and ``valid``
     (False: the solve gave a non-finite q_dot, too large a twist).
 
-    A step that skipped the SVD (ResolvedRateController's Weyl certificate) computes its
+    A step that skipped the SVD (ResolvedRateController's certificate) computes its
     condition number from its Jacobian when first read (for /diagnostics, rarely): the same
     SVD, so the same bits, as a step that took it.
     """
@@ -112,7 +116,7 @@ class StepResult:
         condition_number: Optional[float],
         scale: float,
         valid: bool = True,
-        jacobian: Optional[Sequence[float]] = None,
+        jacobian: Optional[Union[Sequence[float], NDArray[np.float64]]] = None,
     ) -> None:
         """Args:
         q_dot: the joint velocities (rad/s or m/s).
@@ -223,7 +227,10 @@ class ResolvedRateController:
         # the certificate's test and solve compiled (kernels.loops) when numba is there
         compiled = self.config.compiled_kernels
         self._loops = loops.compiled() if compiled and self._certifiable else None
-        self._ref_array = self._J_view.copy()
+        self._solver_kind = {'pinv': loops.PINV, 'dls': loops.DLS}.get(
+            solver.solver, loops.ADAPTIVE_DLS
+        )
+        self._s_buffer = np.empty(min(6, chain.dof))
         # the default configuration's J from the numba-compiled kernel (kernels), when asked
         self._jacobian_into = (
             self.kinematics.compiled_jacobian() if compiled and self._fast else None
@@ -350,9 +357,10 @@ class ResolvedRateController:
     def _step_plain(
         self, q: NDArray[np.float64], twist_base: Union[Sequence[float], np.ndarray], dt: float
     ) -> Optional[StepResult]:
-        """reference_step of the default configuration, the same operations in the same order
-        (so the same bits); None where it would take another path (a non-finite J or a huge
-        twist), which reference_step then takes."""
+        """reference_step of the default configuration: in Python the same operations in the
+        same order (so the same bits) but for the Weyl certificate's solve; compiled, the same
+        singular values and decisions with q_dot up to rounding. None where it would take
+        another path (a non-finite J or a huge twist), which reference_step then takes."""
         tw = twist_base.tolist() if isinstance(twist_base, np.ndarray) else twist_base
         if not max(map(abs, tw)) < NO_OVERFLOW_TWIST:
             return None
@@ -373,54 +381,55 @@ class ResolvedRateController:
                 return None
             self._J_buffer[:] = Jl
         dof = self.chain.dof
-        ref = self._ref_J
-        if ref is not None and not self._halted:
-            # the Weyl certificate: no SVD while it holds (see _certified_room)
+        room = self._room
+        if not self._halted and self._certifiable:
             if self._loops is not None:
-                # the test and the solve in one compiled loop (kernels.loops)
+                # the spectral certificate and its solve, from this J alone (kernels.loops)
                 v = np.asarray(twist_base, dtype=float)
                 q_dot = np.empty(dof)
-                if self._loops.certified_solve(
-                    self._J_view, self._ref_array, self._room, v, self._cert_lam2, q_dot
+                if self._loops.spectral_solve(
+                    self._J_view, v, self._cert_lam2, self._cert_cap, self._cert_floor, q_dot
                 ):
                     self.certified_steps += 1
-                    J_now = self._J_buffer.tolist() if Jl is None else Jl
+                    J_now = self._J_buffer.copy() if Jl is None else Jl
                     return StepResult(q_dot, Singularity.CLEAR, None, 1.0, True, J_now)
-            elif Jl is not None and math.dist(Jl, ref) < self._room:
+            elif Jl is not None and self._ref_J is not None and math.dist(Jl, self._ref_J) < room:
+                # the Weyl certificate: no SVD while it holds (see _certified_room)
                 v = np.asarray(twist_base, dtype=float)
                 q_dot = damped_normal_solve(self._J_view, v, self._cert_damping)
                 if all(map(math.isfinite, q_dot.tolist())):
                     self.certified_steps += 1
                     return StepResult(q_dot, Singularity.CLEAR, None, 1.0, True, Jl)
-        U, s, Vt = svd_thin(self._J_view)
-        cfg = self.config
-        # inverse_gains, its common cases on the floats of s
-        solver = cfg.solver
-        s_max, s_min = s.tolist()[:: len(s) - 1] if len(s) > 1 else s.tolist() * 2
-        kind = solver.solver
-        lam2 = -1.0  # an unknown solver: inverse_gains raises
-        if kind == 'adaptive_dls':
-            lam2 = adaptive_damping_squared(s_min, solver.singularity_epsilon, solver.lambda_max)
-        elif kind == 'dls':
-            lam2 = solver.damping**2
-        elif kind == 'pinv':
-            lam2 = 0.0
-        if lam2 > 0.0:
-            g = s / (s * s + lam2)
-        elif lam2 == 0.0 and s_min > (solver.pinv_cutoff if kind == 'pinv' else 0.0):
-            g = 1.0 / s
+        solver = self.config.solver
+        if self._loops is not None:
+            # the SVD solve in one compiled loop (kernels.loops.svd_solve): LAPACK's SVD,
+            # the gains and products as machine code
+            v = np.asarray(twist_base, dtype=float)
+            q_dot = np.empty(dof)
+            s = self._s_buffer
+            try:
+                solved = self._loops.svd_solve(
+                    self._J_view,
+                    v,
+                    self._solver_kind,
+                    solver.damping,
+                    solver.singularity_epsilon,
+                    solver.lambda_max,
+                    solver.pinv_cutoff,
+                    q_dot,
+                    s,
+                )
+            except Exception:  # LAPACK did not converge: the reference path says what it does
+                return None
+            s_max, s_min = float(s[0]), float(s[-1])
+            cond = s_max / s_min if s_min > SINGULAR_VALUE_FLOOR else math.inf
+            if not solved:
+                return StepResult(np.zeros(dof), Singularity.CLEAR, cond, 0.0, False)
         else:
-            g, _ = inverse_gains(s, solver)
-        # (np.dot: the BLAS gemv that @ calls for these shapes, the same bits, at less cost)
-        q_dot = np.dot(Vt.T, g * np.dot(U.T, np.asarray(twist_base, dtype=float)))
-        cond = s_max / s_min if s_min > SINGULAR_VALUE_FLOOR else math.inf
-        if self._certifiable:
-            self._ref_J, self._room = (
-                (Jl if Jl is not None else ()),
-                self._certified_room(s_max, s_min),
-            )
-            if self._loops is not None:
-                self._ref_array = self._J_view.copy()
+            q_dot, s_max, s_min = self._svd_solve_python(twist_base)
+            cond = s_max / s_min if s_min > SINGULAR_VALUE_FLOOR else math.inf
+        if self._certifiable and Jl is not None:  # J_ref of the Weyl certificate
+            self._ref_J, self._room = Jl, self._certified_room(s_max, s_min)
         qdl = q_dot.tolist()
         if not all(map(math.isfinite, qdl)):
             return StepResult(np.zeros(dof), Singularity.CLEAR, cond, 0.0, False)
@@ -449,6 +458,41 @@ class ResolvedRateController:
         if not all(map(math.isfinite, qd)):
             return StepResult(np.zeros(dof), Singularity.CLEAR, cond, 0.0, False)
         return StepResult(np.array(qd), state, cond, scale)
+
+    def _svd_solve_python(
+        self, twist_base: Union[Sequence[float], np.ndarray]
+    ) -> Tuple[NDArray[np.float64], float, float]:
+        """The SVD solve of _step_plain in Python, the operations of solve_task with
+        inverse_gains (so the same bits): q_dot = V diag(g) U^T v with the solver's gains.
+
+        Args:
+            twist_base: [v; w] (m/s, rad/s, base axes).
+
+        Returns:
+            (q_dot, sigma_max, sigma_min): rad/s or m/s per variable, and J's extreme
+            singular values.
+        """
+        U, s, Vt = svd_thin(self._J_view)
+        # inverse_gains, its common cases on the floats of s
+        solver = self.config.solver
+        s_max, s_min = s.tolist()[:: len(s) - 1] if len(s) > 1 else s.tolist() * 2
+        kind = solver.solver
+        lam2 = -1.0  # an unknown solver: inverse_gains raises
+        if kind == 'adaptive_dls':
+            lam2 = adaptive_damping_squared(s_min, solver.singularity_epsilon, solver.lambda_max)
+        elif kind == 'dls':
+            lam2 = solver.damping**2
+        elif kind == 'pinv':
+            lam2 = 0.0
+        if lam2 > 0.0:
+            g = s / (s * s + lam2)
+        elif lam2 == 0.0 and s_min > (solver.pinv_cutoff if kind == 'pinv' else 0.0):
+            g = 1.0 / s
+        else:
+            g, _ = inverse_gains(s, solver)
+        # (np.dot: the BLAS gemv that @ calls for these shapes, the same bits, at less cost)
+        q_dot = np.dot(Vt.T, g * np.dot(U.T, np.asarray(twist_base, dtype=float)))
+        return q_dot, s_max, s_min
 
     def _singularity_scale(self, cond: float, moving_away: bool) -> Tuple[Singularity, float]:
         """The singularity stage's state and factor at condition number ``cond``: a halt at

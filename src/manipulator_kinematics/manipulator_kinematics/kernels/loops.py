@@ -6,10 +6,17 @@ Each function here is the twin of a Python method that stays the reference and t
 * :func:`limit_ramp` — ``CommandLimiter._step_ramp`` with ``_stop_and_scale`` (servo/limiter.py):
   the same floating-point operations in the same order, so the same bits (numba compiles
   without fast-math: no reassociation, no fused multiply-add);
-* :func:`certified_solve` — the Weyl-certificate test and the damped normal equations of
-  ``ResolvedRateController._step_plain`` (control/resolved_rate.py), a Cholesky solve of
-  J Jᵀ + λ²I: the same q_dot up to rounding, where the Python path calls
-  ``damped_normal_solve`` (LAPACK's gesv);
+* :func:`spectral_solve` — the certificate and the damped normal equations of
+  ``ResolvedRateController._step_plain`` (control/resolved_rate.py): Cholesky factorisations
+  of J Jᵀ shifted by bounds on its eigenvalues prove cond(J) and σ_min(J) in the range where the
+  SVD solve is J Jᵀ's, and a Cholesky solve of J Jᵀ + λ²I gives the same q_dot up to rounding
+  (the Python path has the Weyl certificate instead, and calls ``damped_normal_solve``,
+  LAPACK's gesv);
+* :func:`svd_solve` — the same method's SVD solve when no certificate holds: LAPACK's thin SVD
+  called from machine code and the solver's gains and products as loops (the Python path calls
+  the gufunc behind ``numpy.linalg.svd`` and numpy's products: the same singular values, q_dot
+  equal up to rounding);
+* :func:`collision_scale` — the collision stage's prediction between distance checks.
 
 numba is used when it imports (requirements.txt pins it) and the environment variable
 ``MANIPULATOR_KINEMATICS_COMPILED`` is not ``0``; otherwise :data:`COMPILED` is False and the
@@ -33,10 +40,18 @@ COMPILED = (
     and importlib.util.find_spec('numba') is not None
 )
 
-# the rows of the limiter's parameter table (limit_ramp's ``table``), one column per joint
-UPPER, LOWER, FAR, ACCELERATION, BAND, BAND_TOL, MAX_VELOCITY = range(7)
+# the rows of the limiter's parameter table (limit_ramp's ``table``), one column per joint;
+# with Ruckig also the jerk-limited stop's FAR_JERK and the jerk limit
+UPPER, LOWER, FAR, ACCELERATION, BAND, BAND_TOL, MAX_VELOCITY, FAR_JERK, JERK = range(9)
 # limit_ramp's per-joint flags
 STOPPED, BOUNDED, CLIPPED = 1, 2, 4
+# spectral_solve: power-iteration steps for sigma_max^2, the factor on their Rayleigh quotient
+# that must bound sigma_max^2 (else the SVD is taken), and the relative margin on sigma_min^2
+SPECTRAL_ITERATIONS = 16
+SPECTRAL_UPPER_MARGIN = 1.05
+SPECTRAL_MARGIN = 1e-6
+# svd_solve's solvers
+PINV, DLS, ADAPTIVE_DLS = range(3)
 
 
 def stop_speed(d: float, a: float, dt: float) -> float:
@@ -65,6 +80,31 @@ def stop_speed(d: float, a: float, dt: float) -> float:
     if y > x:
         x = y
     return x if x < step_bound else step_bound
+
+
+def jerk_stop_speed(d: float, a: float, j: float, dt: float) -> float:
+    """The jerk-limited case of :func:`stop_speed`, for one joint on floats: 0 for d <= 0, else
+    the largest v with ``v^2 / (2 a) + v (2 a / j + dt) <= d``, at most d / dt, at least 0
+    (servo/limits.py ``jerk_stopping_speed`` on arrays; ``min`` and ``max`` written as
+    Python's).
+
+    Args:
+        d: distance to the limit (rad or m).
+        a: the acceleration limit (rad/s^2 or m/s^2).
+        j: the jerk limit (rad/s^3 or m/s^3).
+        dt: the control period (s).
+
+    Returns:
+        The speed (rad/s or m/s, >= 0).
+    """
+    if d <= 0.0:
+        return 0.0
+    b = 2.0 * a / j + dt
+    x = a * (math.sqrt(b * b + 2.0 * d / a) - b)
+    y = d / dt
+    if y < x:
+        x = y
+    return 0.0 if 0.0 > x else x
 
 
 def ramp_factor(s: float, t: float, p: float, b: float, tolerance: float) -> float:
@@ -252,49 +292,150 @@ def limit_ramp(
     return ramped, scale, held
 
 
-def certified_solve(
-    J: np.ndarray, J_ref: np.ndarray, room: float, v: np.ndarray, lam2: float, q_dot: np.ndarray
-) -> bool:
-    """The Weyl certificate's test and solve of ResolvedRateController._step_plain: when
-    ||J - J_ref||_F < room, q_dot = J^T (J J^T + lambda^2 I)^-1 v (m <= n; else
-    (J^T J + lambda^2 I)^-1 J^T v) by a Cholesky factorisation of the normal matrix (Golub and
-    Van Loan, Matrix Computations, 4th ed., Alg. 4.2.2), the SVD solve up to rounding
-    (kinematics.solvers.damped_normal_solve, which solves it by LU, is the reference).
+def ruckig_target(
+    wanted: np.ndarray,
+    q: np.ndarray,
+    table: np.ndarray,
+    dt: float,
+    halt_all: bool,
+    target: np.ndarray,
+    flags: np.ndarray,
+) -> tuple:
+    """The passes of CommandLimiter._step_ruckig before Ruckig's update (its _stop_and_scale
+    and the jerk-limited position box): a joint at a position limit moving toward it stops, one
+    factor scales the vector into the velocity limits, and each joint within FAR_JERK of a limit
+    is clipped to its jerk-limited braking bound. The same operations in the same order as the
+    Python passes.
 
     Args:
-        J: this period's m x n Jacobian.
-        J_ref: the m x n Jacobian of the last SVD.
-        room: how far J may move from J_ref with the certificate holding.
-        v: the m-vector task velocity.
-        lam2: lambda^2, the solver's constant damping under the certificate.
-        q_dot: the n-vector solution (written when the result is True).
+        wanted: the wanted joint velocity (a non-finite entry or another length: stop).
+        q: the measured positions (a non-finite entry or another length: unknown).
+        table: 9 x n, the rows of :func:`limit_ramp` and FAR_JERK, JERK.
+        dt: the control period (s).
+        halt_all: a joint stopped at a limit stops every joint.
+        target: Ruckig's target velocity (written).
+        flags: per joint, STOPPED | CLIPPED (written).
 
     Returns:
-        True when the certificate holds and q_dot is finite (else False: take the SVD).
+        (known: q is finite, the velocity factor, how many joints are held).
     """
-    m, n = J.shape
-    d = 0.0
-    for i in range(m):
-        for j in range(n):
-            e = J[i, j] - J_ref[i, j]
-            d += e * e
-    if not math.sqrt(d) < room:
-        return False
-    wide = m <= n
-    k = m if wide else n
-    # the normal matrix's lower triangle, then its Cholesky factor in place
-    L = np.empty((k, k))
-    for i in range(k):
-        for j in range(i + 1):
-            acc = 0.0
-            if wide:
-                for c in range(n):
-                    acc += J[i, c] * J[j, c]
-            else:
-                for r in range(m):
-                    acc += J[r, i] * J[r, j]
-            L[i, j] = acc
-        L[i, i] += lam2
+    n = table.shape[1]
+    upper, lower, vmax = table[UPPER], table[LOWER], table[MAX_VELOCITY]
+    far, acc, jerk = table[FAR_JERK], table[ACCELERATION], table[JERK]
+    target[:] = 0.0
+    finite = wanted.shape[0] == n
+    if finite:
+        for i in range(n):
+            if not math.isfinite(wanted[i]):
+                finite = False
+                break
+    if finite:
+        target[:] = wanted
+    known = q.shape[0] == n
+    if known:
+        for i in range(n):
+            if not math.isfinite(q[i]):
+                known = False
+                break
+    stopped = 0
+    peak = 0.0
+    for i in range(n):
+        flags[i] = 0
+        t = target[i]
+        if known and ((t > 0.0 and q[i] >= upper[i]) or (t < 0.0 and q[i] <= lower[i])):
+            flags[i] = STOPPED
+            stopped += 1
+            target[i] = 0.0
+        elif t:
+            v = vmax[i]
+            ratio = ((t if t > 0.0 else -t) / v) if v > 0.0 else math.inf
+            if ratio > peak:
+                peak = ratio
+    if stopped and halt_all:
+        target[:] = 0.0
+        peak = 0.0
+    scale = 1.0
+    if peak > 1.0:
+        scale = 1.0 / peak
+        for i in range(n):
+            target[i] = target[i] * scale
+    held = stopped
+    if not known:
+        return known, scale, held
+    near = False
+    for i in range(n):
+        if upper[i] - q[i] < far[i] or q[i] - lower[i] < far[i]:
+            near = True
+            break
+    if not near:
+        return known, scale, held
+    for i in range(n):
+        du, dl = upper[i] - q[i], q[i] - lower[i]
+        hi = _jerk_stop_speed_c(du, acc[i], jerk[i], dt) if du < far[i] else math.inf
+        lo = -_jerk_stop_speed_c(dl, acc[i], jerk[i], dt) if dl < far[i] else -math.inf
+        t = target[i]
+        c = lo if lo > t else t
+        if hi < c:
+            c = hi
+        if c != t and not flags[i] & STOPPED:
+            flags[i] |= CLIPPED
+            held += 1
+        target[i] = c
+    return known, scale, held
+
+
+def ruckig_box(
+    out: np.ndarray, q: np.ndarray, known: bool, table: np.ndarray, prev: np.ndarray, dt: float
+) -> None:
+    """The pass of CommandLimiter._step_ruckig after Ruckig's update: every joint boxed, in
+    place, to its velocity limit and (where q is known and within FAR of a limit) its
+    acceleration-limited braking bound, within the acceleration band around ``prev`` (the band
+    wins); a non-finite result becomes zero. The same operations as the Python pass.
+
+    Args:
+        out: Ruckig's new velocity (changed in place).
+        q: the measured positions.
+        known: q is finite (ruckig_target's answer).
+        table: 9 x n, the rows of :func:`limit_ramp`.
+        prev: the last period's command.
+        dt: the control period (s).
+    """
+    n = table.shape[1]
+    upper, lower, far, acc = table[UPPER], table[LOWER], table[FAR], table[ACCELERATION]
+    band_tol, vmax = table[BAND_TOL], table[MAX_VELOCITY]
+    near = False
+    if known:
+        for i in range(n):
+            if upper[i] - q[i] < far[i] or q[i] - lower[i] < far[i]:
+                near = True
+                break
+    for i in range(n):
+        lo, hi = -math.inf, math.inf
+        if near:
+            du, dl = upper[i] - q[i], q[i] - lower[i]
+            if du < far[i]:
+                hi = _stop_speed_c(du, acc[i], dt)
+            if dl < far[i]:
+                lo = -_stop_speed_c(dl, acc[i], dt)
+        out[i] = _clip_in_band_c(out[i], lo, hi, prev[i], band_tol[i], vmax[i])
+    for i in range(n):
+        if not math.isfinite(out[i]):  # cannot happen with finite limits; never NaN
+            out[:] = 0.0
+            break
+
+
+def _cholesky_lower(L: np.ndarray, k: int) -> bool:
+    """The Cholesky factor of the symmetric k x k matrix whose lower triangle is in ``L``,
+    written over it (Golub and Van Loan, Matrix Computations, 4th ed., Alg. 4.2.2).
+
+    Args:
+        L: k x k, the matrix's lower triangle (its upper one is not read).
+        k: the order.
+
+    Returns:
+        True when every pivot is positive (the matrix is positive definite up to rounding:
+        Golub and Van Loan, Thm. 4.2.7, backward error c k eps ||A||).
+    """
     for j in range(k):
         acc = L[j, j]
         for c in range(j):
@@ -308,8 +449,109 @@ def certified_solve(
             for c in range(j):
                 acc -= L[i, c] * L[j, c]
             L[i, j] = acc / pivot
-    # the right-hand side: v (wide) or J^T v
+    return True
+
+
+def _shifted_is_definite(A: np.ndarray, k: int, shift: float, sign: float, L: np.ndarray) -> bool:
+    """Whether sign * A - shift I is positive definite (its Cholesky factorisation in ``L``).
+
+    Args:
+        A: k x k symmetric.
+        k: the order.
+        shift: the diagonal shift.
+        sign: 1.0 (A - shift I) or -1.0 (shift I - A, with shift negated by the caller).
+        L: k x k work array.
+
+    Returns:
+        True when the factorisation succeeds.
+    """
+    for i in range(k):
+        for j in range(i + 1):
+            L[i, j] = sign * A[i, j]
+        L[i, i] -= shift
+    return _cholesky_lower(L, k)
+
+
+def spectral_solve(
+    J: np.ndarray, v: np.ndarray, lam2: float, cap: float, floor: float, q_dot: np.ndarray
+) -> bool:
+    """The spectral certificate of ResolvedRateController._step_plain and its solve, from this
+    period's J alone: A = J Jᵀ (m <= n; else Jᵀ J), whose eigenvalues are the σᵢ² of J.
+
+    A Rayleigh quotient r of A (power iteration) estimates σ_max²; u = 1.05 r. Where the
+    Cholesky factorisations of u I - A and of A - l I, l = max(u / cap², floor²) (1 + 1e-6),
+    both succeed, σ_max² < u and σ_min² > l are proven (up to the factorisation's backward
+    error, far inside the margin), so cond(J) < cap and σ_min(J) > floor: the singularity stage
+    does nothing and the solver is in its plain regime. Then q_dot = Jᵀ (A + λ²I)⁻¹ v (m <= n;
+    else (A + λ²I)⁻¹ Jᵀ v) by a third Cholesky factorisation, the SVD solve
+    Σ σᵢ/(σᵢ² + λ²) vᵢ uᵢᵀ v up to rounding (kinematics.solvers.damped_normal_solve, an LU
+    solve, is the reference). An estimate r too low makes the first factorisation fail: the
+    SVD is taken, never a wrong decision.
+
+    Args:
+        J: this period's m x n Jacobian.
+        v: the m-vector task velocity.
+        lam2: lambda^2, the solver's damping while sigma_min > floor (dls: its constant; 0 for
+            adaptive_dls and pinv).
+        cap: the condition number to stay below.
+        floor: the singular value to stay above (adaptive_dls: epsilon; pinv: its cutoff).
+        q_dot: the n-vector solution (written when the result is True).
+
+    Returns:
+        True when the certificate holds and q_dot is finite (else False: take the SVD).
+    """
+    m, n = J.shape
+    wide = m <= n
+    k = m if wide else n
+    A = np.empty((k, k))
+    for i in range(k):
+        for j in range(i + 1):
+            acc = 0.0
+            if wide:
+                for c in range(n):
+                    acc += J[i, c] * J[j, c]
+            else:
+                for r in range(m):
+                    acc += J[r, i] * J[r, j]
+            A[i, j] = acc
+            A[j, i] = acc
+    # power iteration from A's column of largest diagonal
+    top = 0
+    for i in range(k):
+        if A[i, i] > A[top, top]:
+            top = i
+    x = np.empty(k)
     y = np.empty(k)
+    for i in range(k):
+        x[i] = A[i, top]
+    rayleigh = 0.0
+    for _ in range(SPECTRAL_ITERATIONS):
+        norm = 0.0
+        for i in range(k):
+            norm += x[i] * x[i]
+        if not norm > 0.0 or not math.isfinite(norm):
+            return False
+        norm = math.sqrt(norm)
+        for i in range(k):
+            x[i] /= norm
+        rayleigh = 0.0
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += A[i, j] * x[j]
+            y[i] = acc
+            rayleigh += x[i] * acc
+        x, y = y, x
+    upper = SPECTRAL_UPPER_MARGIN * rayleigh
+    lower = max(upper / (cap * cap), floor * floor) * (1.0 + SPECTRAL_MARGIN)
+    L = np.empty((k, k))
+    if not (
+        _shifted_is_definite(A, k, -upper, -1.0, L) and _shifted_is_definite(A, k, lower, 1.0, L)
+    ):
+        return False
+    if not _shifted_is_definite(A, k, -lam2, 1.0, L):
+        return False
+    # the right-hand side: v (wide) or J^T v
     for i in range(k):
         if wide:
             y[i] = v[i]
@@ -335,6 +577,74 @@ def certified_solve(
                 acc += J[r, c] * y[r]
         else:
             acc = y[c]
+        if not math.isfinite(acc):
+            return False
+        q_dot[c] = acc
+    return True
+
+
+def svd_solve(
+    J: np.ndarray,
+    v: np.ndarray,
+    kind: int,
+    damping: float,
+    epsilon: float,
+    lambda_max: float,
+    cutoff: float,
+    q_dot: np.ndarray,
+    s: np.ndarray,
+) -> bool:
+    """The SVD solve of ResolvedRateController._step_plain (kinematics.solvers.solve_task with
+    inverse_gains): q_dot = V diag(g) Uᵀ v from LAPACK's thin SVD (gesdd, the driver behind
+    numpy.linalg.svd: the same singular values), with g of the solver: pinv 1/σ above
+    ``cutoff`` (else 0), dls σ/(σ² + λ²), adaptive_dls the same with λ² = (1 - (σ_min/ε)²) λ_max²
+    below ε (kinematics.solvers.adaptive_damping_squared, the same expression). The products
+    are loops, equal to numpy's BLAS ones up to rounding.
+
+    Args:
+        J: m x n, C-contiguous and finite.
+        v: the m-vector task velocity.
+        kind: PINV, DLS or ADAPTIVE_DLS.
+        damping: dls: lambda.
+        epsilon: adaptive_dls: sigma_min below which damping starts.
+        lambda_max: adaptive_dls: lambda at sigma_min = 0.
+        cutoff: pinv: singular values at or below this are dropped.
+        q_dot: the n-vector solution (written).
+        s: the min(m, n) singular values, descending (written).
+
+    Returns:
+        True when q_dot is finite.
+    """
+    m, n = J.shape
+    U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    k = sv.shape[0]
+    for i in range(k):
+        s[i] = sv[i]
+    s_min = sv[k - 1]
+    lam2 = 0.0
+    if kind == ADAPTIVE_DLS:
+        if s_min < epsilon:
+            lam2 = (1.0 - (s_min / epsilon) ** 2) * lambda_max**2
+    elif kind == DLS:
+        lam2 = damping**2
+    keep = cutoff if kind == PINV else 0.0
+    t = np.empty(k)
+    for i in range(k):
+        acc = 0.0
+        for r in range(m):
+            acc += U[r, i] * v[r]
+        si = sv[i]
+        if lam2 > 0.0:
+            g = si / (si * si + lam2)
+        elif si > keep:
+            g = 1.0 / si
+        else:
+            g = 0.0
+        t[i] = g * acc
+    for c in range(n):
+        acc = 0.0
+        for i in range(k):
+            acc += Vt[i, c] * t[i]
         if not math.isfinite(acc):
             return False
         q_dot[c] = acc
@@ -482,13 +792,17 @@ def collision_scale(
 
 # what limit_ramp calls: the functions above, or their compiled versions once compiled() ran
 _stop_speed_c, _clip_in_band_c, _ramp_factor_c = stop_speed, clip_in_band, ramp_factor
+_jerk_stop_speed_c = jerk_stop_speed
 
 
 class CompiledLoops(NamedTuple):
     """The loops of this module compiled by numba."""
 
     limit_ramp: Callable[..., tuple]
-    certified_solve: Callable[..., bool]
+    ruckig_target: Callable[..., tuple]
+    ruckig_box: Callable[..., None]
+    spectral_solve: Callable[..., bool]
+    svd_solve: Callable[..., bool]
     collision_scale: Callable[..., tuple]
 
 
@@ -518,7 +832,8 @@ def compiled() -> Optional[CompiledLoops]:
         The compiled functions, or None.
     """
     global COMPILED, _COMPILED, _stop_speed_c, _clip_in_band_c, _ramp_factor_c
-    global _nan_max, _nan_min, _fmin
+    global _jerk_stop_speed_c
+    global _nan_max, _nan_min, _fmin, _cholesky_lower, _shifted_is_definite
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
     try:
@@ -532,21 +847,36 @@ def compiled() -> Optional[CompiledLoops]:
 
     _stop_speed_c, _clip_in_band_c = jit(stop_speed), jit(clip_in_band)
     _ramp_factor_c = jit(ramp_factor)
+    _jerk_stop_speed_c = jit(jerk_stop_speed)
     _nan_max, _nan_min, _fmin = jit(_nan_max), jit(_nan_min), jit(_fmin)
-    loops = CompiledLoops(jit(limit_ramp), jit(certified_solve), jit(collision_scale))
+    _cholesky_lower = jit(_cholesky_lower)
+    _shifted_is_definite = jit(_shifted_is_definite)
+    loops = CompiledLoops(
+        jit(limit_ramp),
+        jit(ruckig_target),
+        jit(ruckig_box),
+        jit(spectral_solve),
+        jit(svd_solve),
+        jit(collision_scale),
+    )
     n = 2
     loops.limit_ramp(
         np.zeros(n),
         np.zeros(n),
-        np.ones((7, n)),
+        np.ones((9, n)),
         np.zeros(n),
         0.01,
         False,
         np.zeros(n),
         np.zeros(n, dtype=np.int8),
     )
+    table = np.ones((9, n))
+    flags = np.zeros(n, dtype=np.int8)
+    loops.ruckig_target(np.zeros(n), np.zeros(n), table, 0.01, False, np.zeros(n), flags)
+    loops.ruckig_box(np.zeros(n), np.zeros(n), True, table, np.zeros(n), 0.01)
     J = np.eye(2, 3)
-    loops.certified_solve(J, J, 1.0, np.ones(2), 0.0, np.zeros(3))
+    loops.spectral_solve(J, np.ones(2), 0.0, 100.0, 0.0, np.zeros(3))
+    loops.svd_solve(J, np.ones(2), ADAPTIVE_DLS, 0.05, 0.04, 0.1, 1e-4, np.zeros(3), np.zeros(2))
     z, e = np.zeros(n), np.zeros(0)
     loops.collision_scale(np.ones((1, n)), np.ones(1), np.ones(1), z, z, e, z, z, np.ones(8))
     _COMPILED = loops

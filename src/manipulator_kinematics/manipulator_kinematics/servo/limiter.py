@@ -104,8 +104,9 @@ class CommandLimiter:
         position_margin: distance kept from each position limit (rad or m).
         halt_all_on_limit: a joint at a position limit (within the margin, moving toward it)
             stops every joint, not only itself.
-        compiled: without Ruckig, step runs kernels.loops.limit_ramp compiled by numba (when
-            installed), the same bits as the Python path.
+        compiled: step runs kernels.loops compiled by numba (when installed): without Ruckig
+            limit_ramp, with it ruckig_target and ruckig_box around Ruckig's update; the same
+            bits as the Python path.
     """
 
     def __init__(
@@ -165,16 +166,22 @@ class CommandLimiter:
         # without Ruckig, step runs the compiled twin of _step_ramp (kernels/loops.py) when
         # numba is there: the same bits. Its state is _prev too; _prev_array is _prev as an
         # array, valid while _prev is the list _prev_source (any other writer replaces _prev)
-        made = loops.compiled() if compiled and self._ruckig is None else None
-        self._loop = None if made is None else made.limit_ramp
-        self._table = np.empty((7, n))
-        if self._loop is not None:
+        made = loops.compiled() if compiled else None
+        self._loop = None if made is None or self._ruckig is not None else made.limit_ramp
+        # with Ruckig, the passes around its update compiled (kernels.loops.ruckig_target and
+        # ruckig_box: the same bits as _step_ruckig's)
+        self._ruckig_loops = None if made is None or self._ruckig is None else made
+        self._table = np.empty((9, n))
+        if made is not None:
             pos = self.position
             table = self._table
             table[loops.UPPER], table[loops.LOWER] = pos.upper, pos.lower
             table[loops.FAR], table[loops.ACCELERATION] = pos._far, pos.max_acceleration
             table[loops.BAND], table[loops.BAND_TOL] = self._band_l, self._band_tol
             table[loops.MAX_VELOCITY] = self._vmax_l
+            table[loops.FAR_JERK] = self._target_position._far
+            table[loops.JERK] = self._target_position.max_jerk or [math.inf] * n
+        self._target = np.zeros(n)
         self._prev_array = np.zeros(n)
         self._prev_source: Optional[list] = None
         self._flags = np.zeros(n, dtype=np.int8)
@@ -358,6 +365,10 @@ class CommandLimiter:
             out = self._step_compiled(wanted, q)
             if out is not None:
                 return out
+        elif self._ruckig_loops is not None:
+            out = self._step_ruckig_compiled(wanted, q)
+            if out is not None:
+                return out
         target = None
         if wanted is not None:
             target = _float_list(wanted)
@@ -400,6 +411,45 @@ class CommandLimiter:
             )
         self._prev_array = out.copy()  # (the caller owns out)
         self._prev = self._prev_source = out.tolist()
+        return LimitedCommand(out, ramped, held, scale)
+
+    def _step_ruckig_compiled(
+        self,
+        wanted: Optional[Union[Sequence[float], np.ndarray]],
+        q: Optional[Union[Sequence[float], np.ndarray]],
+    ) -> Optional[LimitedCommand]:
+        """:meth:`step` with Ruckig, its passes compiled (kernels.loops.ruckig_target before
+        Ruckig's update, ruckig_box after it: _step_ruckig's operations, so the same bits);
+        None for inputs that are not float64 vectors (or None), which the Python path takes."""
+        w, qa = _contiguous_vector(wanted, self._no_q), _contiguous_vector(q, self._no_q)
+        if w is None or qa is None:
+            return None
+        loops_ = self._ruckig_loops
+        ruckig = self._ruckig
+        assert loops_ is not None and ruckig is not None and self.jerk is not None
+        prev = self._prev
+        if prev is not self._prev_source:
+            self._prev_array = np.array(prev, dtype=float)
+        flags, table, dt = self._flags, self._table, self.dt
+        known, scale, held_count = loops_.ruckig_target(
+            w, qa, table, dt, self.halt_all_on_limit, self._target, flags
+        )
+        q_dot, ramped = ruckig.step_list(prev, self._target.tolist())
+        out = np.array(q_dot, dtype=float)
+        loops_.ruckig_box(out, qa, known, table, self._prev_array, dt)
+        out_list = out.tolist()
+        ruckig.follow_list(prev, q_dot, out_list)
+        self.jerk.follow(ruckig.acceleration)
+        held: tuple = ()
+        if held_count:
+            names = self.limits.names
+            held = tuple(
+                names[i]
+                for i, f in enumerate(flags.tolist())
+                if f & (loops.STOPPED | loops.CLIPPED)
+            )
+        self._prev_array = out.copy()  # (the caller owns out)
+        self._prev = self._prev_source = out_list
         return LimitedCommand(out, ramped, held, scale)
 
     def _stop_and_scale(self, target: list, qf: list, known: bool) -> tuple:

@@ -32,7 +32,7 @@ from typing import NamedTuple, Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..kernels.loops import stop_speed
+from ..kernels.loops import jerk_stop_speed, stop_speed
 
 #: per-joint values: a sequence of floats or a 1-D array
 Floats = Union[Sequence[float], np.ndarray]
@@ -196,14 +196,6 @@ def jerk_stopping_speed(
     return np.maximum(np.minimum(v, d / dt), 0.0)
 
 
-def _jerk_stop_speed(d: float, a: float, j: float, dt: float) -> float:
-    """jerk_stopping_speed for one joint on Python floats."""
-    if d <= 0.0:
-        return 0.0
-    b = 2.0 * a / j + dt
-    return max(min(a * (math.sqrt(b * b + 2.0 * d / a) - b), d / dt), 0.0)
-
-
 class PositionLimit(JointVelocityLimit):
     """Position limits with braking: the speed toward a limit is the largest from which a stop
     within the acceleration (and, if given, jerk) limits still ends ``margin`` inside it.
@@ -296,9 +288,9 @@ class PositionLimit(JointVelocityLimit):
             for i in range(n):
                 du, dl = up[i] - q[i], q[i] - lo[i]
                 if du < far[i]:
-                    high[i] = _jerk_stop_speed(du, acc[i], jerk[i], dt)
+                    high[i] = jerk_stop_speed(du, acc[i], jerk[i], dt)
                 if dl < far[i]:
-                    low[i] = -_jerk_stop_speed(dl, acc[i], jerk[i], dt)
+                    low[i] = -jerk_stop_speed(dl, acc[i], jerk[i], dt)
         else:
             for i in range(n):
                 du, dl = up[i] - q[i], q[i] - lo[i]
