@@ -433,8 +433,9 @@ def _cholesky_lower(L: np.ndarray, k: int) -> bool:
         k: the order.
 
     Returns:
-        True when every pivot is positive (the matrix is positive definite up to rounding:
-        Golub and Van Loan, Thm. 4.2.7, backward error c k eps ||A||).
+        True when every pivot is positive (the matrix is positive definite up to a backward
+        error of order k eps ||A||: Higham, Accuracy and Stability of Numerical Algorithms,
+        2nd ed., ch. 10).
     """
     for j in range(k):
         acc = L[j, j]
