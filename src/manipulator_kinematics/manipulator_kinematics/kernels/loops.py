@@ -132,6 +132,21 @@ def ramp_factor(s: float, t: float, p: float, b: float, tolerance: float) -> flo
     return s
 
 
+def clip_to(t: float, lo: float, hi: float) -> float:
+    """``t`` clipped to [lo, hi] as the limiter writes it: ``lo`` where ``lo > t``, then ``hi``
+    where ``hi`` is below that (so ``hi`` wins a crossed interval).
+
+    Args:
+        t: the value.
+        lo, hi: the bounds.
+
+    Returns:
+        The clipped value.
+    """
+    c = lo if lo > t else t
+    return hi if hi < c else c
+
+
 def clip_in_band(x: float, lo: float, hi: float, p: float, b: float, v: float) -> float:
     """``x`` clipped to the velocity limit ``v``, the position bound [lo, hi] and the
     acceleration band [p - b, p + b] around the last command ``p``; where they conflict the
@@ -162,6 +177,73 @@ def clip_in_band(x: float, lo: float, hi: float, p: float, b: float, v: float) -
         m = bl
     x = m if m > x else x
     return h if h < x else x
+
+
+def stop_and_scale(
+    wanted: np.ndarray,
+    q: np.ndarray,
+    table: np.ndarray,
+    halt_all: bool,
+    target: np.ndarray,
+    flags: np.ndarray,
+) -> tuple:
+    """The first pass of the limiter's step (CommandLimiter._stop_and_scale), shared by
+    :func:`limit_ramp` and :func:`ruckig_target`: ``target`` (all zero on entry) becomes
+    ``wanted`` where it is finite and of the table's length; a joint at a position limit moving
+    toward it stops (every joint with ``halt_all``); one factor scales the vector into the
+    velocity limits.
+
+    Args:
+        wanted: the wanted joint velocity.
+        q: the measured positions.
+        table: the limiter's table (rows UPPER, LOWER, MAX_VELOCITY read).
+        halt_all: a joint stopped at a limit stops every joint.
+        target: the scaled target (written; zero on entry).
+        flags: per joint, STOPPED or 0 (written).
+
+    Returns:
+        (known: q is finite and of the table's length, the velocity factor, how many joints
+        stopped).
+    """
+    n = table.shape[1]
+    upper, lower, vmax = table[UPPER], table[LOWER], table[MAX_VELOCITY]
+    finite = wanted.shape[0] == n
+    if finite:
+        for i in range(n):
+            if not math.isfinite(wanted[i]):
+                finite = False
+                break
+    if finite:
+        target[:] = wanted
+    known = q.shape[0] == n
+    if known:
+        for i in range(n):
+            if not math.isfinite(q[i]):
+                known = False
+                break
+    stopped = 0
+    peak = 0.0
+    for i in range(n):
+        flags[i] = 0
+        t = target[i]
+        if known and ((t > 0.0 and q[i] >= upper[i]) or (t < 0.0 and q[i] <= lower[i])):
+            flags[i] = STOPPED
+            stopped += 1
+            target[i] = 0.0
+        elif t:
+            v = vmax[i]
+            ratio = ((t if t > 0.0 else -t) / v) if v > 0.0 else math.inf
+            if ratio > peak:
+                peak = ratio
+    if stopped and halt_all:
+        target[:] = 0.0
+        peak = 0.0
+    scale = 1.0
+    if peak > 1.0:
+        scale = 1.0 / peak
+        for i in range(n):
+            target[i] = target[i] * scale
+    return known, scale, stopped
 
 
 def limit_ramp(
@@ -208,43 +290,8 @@ def limit_ramp(
         table[MAX_VELOCITY],
     )
     target = np.zeros(n)
-    finite = wanted.shape[0] == n
-    if finite:
-        for i in range(n):
-            if not math.isfinite(wanted[i]):
-                finite = False
-                break
-    if finite:
-        target[:] = wanted
-    known = q.shape[0] == n
-    if known:
-        for i in range(n):
-            if not math.isfinite(q[i]):
-                known = False
-                break
     # 1. the stop at a limit and the velocity factor
-    stopped = 0
-    peak = 0.0
-    for i in range(n):
-        flags[i] = 0
-        t = target[i]
-        if known and ((t > 0.0 and q[i] >= upper[i]) or (t < 0.0 and q[i] <= lower[i])):
-            flags[i] = STOPPED
-            stopped += 1
-            target[i] = 0.0
-        elif t:
-            v = vmax[i]
-            ratio = ((t if t > 0.0 else -t) / v) if v > 0.0 else math.inf
-            if ratio > peak:
-                peak = ratio
-    if stopped and halt_all:
-        target[:] = 0.0
-        peak = 0.0
-    scale = 1.0
-    if peak > 1.0:
-        scale = 1.0 / peak
-        for i in range(n):
-            target[i] = target[i] * scale
+    known, scale, stopped = _stop_and_scale_c(wanted, q, table, halt_all, target, flags)
     # 2. the position box (a bound only within `far` of a limit), the clip, the ramp factor
     s = 1.0
     held = stopped
@@ -265,9 +312,7 @@ def limit_ramp(
                 highs[i] = hi
                 flags[i] |= BOUNDED
                 bounded += 1
-                c = lo if lo > t else t
-                if hi < c:
-                    c = hi
+                c = _clip_to_c(t, lo, hi)
                 if c != t and not flags[i] & STOPPED:
                     flags[i] |= CLIPPED
                     held += 1
@@ -320,46 +365,10 @@ def ruckig_target(
         (known: q is finite, the velocity factor, how many joints are held).
     """
     n = table.shape[1]
-    upper, lower, vmax = table[UPPER], table[LOWER], table[MAX_VELOCITY]
+    upper, lower = table[UPPER], table[LOWER]
     far, acc, jerk = table[FAR_JERK], table[ACCELERATION], table[JERK]
     target[:] = 0.0
-    finite = wanted.shape[0] == n
-    if finite:
-        for i in range(n):
-            if not math.isfinite(wanted[i]):
-                finite = False
-                break
-    if finite:
-        target[:] = wanted
-    known = q.shape[0] == n
-    if known:
-        for i in range(n):
-            if not math.isfinite(q[i]):
-                known = False
-                break
-    stopped = 0
-    peak = 0.0
-    for i in range(n):
-        flags[i] = 0
-        t = target[i]
-        if known and ((t > 0.0 and q[i] >= upper[i]) or (t < 0.0 and q[i] <= lower[i])):
-            flags[i] = STOPPED
-            stopped += 1
-            target[i] = 0.0
-        elif t:
-            v = vmax[i]
-            ratio = ((t if t > 0.0 else -t) / v) if v > 0.0 else math.inf
-            if ratio > peak:
-                peak = ratio
-    if stopped and halt_all:
-        target[:] = 0.0
-        peak = 0.0
-    scale = 1.0
-    if peak > 1.0:
-        scale = 1.0 / peak
-        for i in range(n):
-            target[i] = target[i] * scale
-    held = stopped
+    known, scale, held = _stop_and_scale_c(wanted, q, table, halt_all, target, flags)
     if not known:
         return known, scale, held
     near = False
@@ -374,9 +383,7 @@ def ruckig_target(
         hi = _jerk_stop_speed_c(du, acc[i], jerk[i], dt) if du < far[i] else math.inf
         lo = -_jerk_stop_speed_c(dl, acc[i], jerk[i], dt) if dl < far[i] else -math.inf
         t = target[i]
-        c = lo if lo > t else t
-        if hi < c:
-            c = hi
+        c = _clip_to_c(t, lo, hi)
         if c != t and not flags[i] & STOPPED:
             flags[i] |= CLIPPED
             held += 1
@@ -793,7 +800,8 @@ def collision_scale(
 
 # what limit_ramp calls: the functions above, or their compiled versions once compiled() ran
 _stop_speed_c, _clip_in_band_c, _ramp_factor_c = stop_speed, clip_in_band, ramp_factor
-_jerk_stop_speed_c = jerk_stop_speed
+_jerk_stop_speed_c, _stop_and_scale_c = jerk_stop_speed, stop_and_scale
+_clip_to_c = clip_to
 
 
 class CompiledLoops(NamedTuple):
@@ -833,7 +841,7 @@ def compiled() -> Optional[CompiledLoops]:
         The compiled functions, or None.
     """
     global COMPILED, _COMPILED, _stop_speed_c, _clip_in_band_c, _ramp_factor_c
-    global _jerk_stop_speed_c
+    global _jerk_stop_speed_c, _stop_and_scale_c, _clip_to_c
     global _nan_max, _nan_min, _fmin, _cholesky_lower, _shifted_is_definite
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
@@ -849,6 +857,7 @@ def compiled() -> Optional[CompiledLoops]:
     _stop_speed_c, _clip_in_band_c = jit(stop_speed), jit(clip_in_band)
     _ramp_factor_c = jit(ramp_factor)
     _jerk_stop_speed_c = jit(jerk_stop_speed)
+    _stop_and_scale_c, _clip_to_c = jit(stop_and_scale), jit(clip_to)
     _nan_max, _nan_min, _fmin = jit(_nan_max), jit(_nan_min), jit(_fmin)
     _cholesky_lower = jit(_cholesky_lower)
     _shifted_is_definite = jit(_shifted_is_definite)

@@ -392,26 +392,30 @@ class CommandLimiter:
         w, qa = _contiguous_vector(wanted, self._no_q), _contiguous_vector(q, self._no_q)
         if w is None or qa is None:
             return None
-        prev_list = self._prev
-        if prev_list is not self._prev_source:
-            self._prev_array = np.array(prev_list, dtype=float)
+        self._sync_prev_array()
         out = np.empty(self._n)
         flags = self._flags
         assert self._loop is not None
         ramped, scale, held_count = self._loop(
             w, qa, self._table, self._prev_array, self.dt, self.halt_all_on_limit, out, flags
         )
-        held: tuple = ()
-        if held_count:
-            names = self.limits.names
-            held = tuple(
-                names[i]
-                for i, f in enumerate(flags.tolist())
-                if f & (loops.STOPPED | loops.CLIPPED)
-            )
+        held = self._held(held_count)
         self._prev_array = out.copy()  # (the caller owns out)
         self._prev = self._prev_source = out.tolist()
         return LimitedCommand(out, ramped, held, scale)
+
+    def _sync_prev_array(self) -> None:
+        """_prev_array made _prev again where another writer replaced _prev."""
+        if self._prev is not self._prev_source:
+            self._prev_array = np.array(self._prev, dtype=float)
+
+    def _held(self, held_count: int) -> tuple:
+        """The names of the joints a compiled pass flagged STOPPED or CLIPPED."""
+        if not held_count:
+            return ()
+        names = self.limits.names
+        mask = loops.STOPPED | loops.CLIPPED
+        return tuple(names[i] for i, f in enumerate(self._flags.tolist()) if f & mask)
 
     def _step_ruckig_compiled(
         self,
@@ -428,8 +432,7 @@ class CommandLimiter:
         ruckig = self._ruckig
         assert loops_ is not None and ruckig is not None and self.jerk is not None
         prev = self._prev
-        if prev is not self._prev_source:
-            self._prev_array = np.array(prev, dtype=float)
+        self._sync_prev_array()
         flags, table, dt = self._flags, self._table, self.dt
         known, scale, held_count = loops_.ruckig_target(
             w, qa, table, dt, self.halt_all_on_limit, self._target, flags
@@ -440,14 +443,7 @@ class CommandLimiter:
         out_list = out.tolist()
         ruckig.follow_list(prev, q_dot, out_list)
         self.jerk.follow(ruckig.acceleration)
-        held: tuple = ()
-        if held_count:
-            names = self.limits.names
-            held = tuple(
-                names[i]
-                for i, f in enumerate(flags.tolist())
-                if f & (loops.STOPPED | loops.CLIPPED)
-            )
+        held = self._held(held_count)
         self._prev_array = out.copy()  # (the caller owns out)
         self._prev = self._prev_source = out_list
         return LimitedCommand(out, ramped, held, scale)
