@@ -189,6 +189,21 @@ def time_cycle(chain, solver, smoothing, qs, twists, compiled=True):
     return times
 
 
+def _ruckig_alone(limits, dof):
+    """Ruckig's velocity interface as CommandLimiter sets it up, for timing its update alone."""
+    from ruckig import ControlInterface, InputParameter, OutputParameter, Ruckig, Synchronization
+
+    otg, inp, out = Ruckig(dof, 0.01), InputParameter(dof), OutputParameter(dof)
+    inp.control_interface = ControlInterface.Velocity
+    inp.synchronization = Synchronization.Phase
+    inp.max_velocity = [1e9] * dof
+    inp.max_acceleration = list(map(float, limits.max_acceleration))
+    inp.max_jerk = list(map(float, limits.max_jerk))
+    inp.current_position = [0.0] * dof
+    inp.target_acceleration = [0.0] * dof
+    return otg, inp, out
+
+
 def time_stages(chain, reference, qs, twists):
     """Median µs of each stage of one period, timed in one loop (see the module docstring)."""
     import pinocchio as pin
@@ -213,8 +228,13 @@ def time_stages(chain, reference, qs, twists):
         'spectral certificate and solve compiled (numba, Cholesky)',
         'SVD solve compiled (numba: LAPACK gesdd, gains and products)',
         'limiter.step in Python',
+        'limiter.step with Ruckig (compiled passes)',
+        "Ruckig's update alone (its C++ call)",
     )
     python_limiter = CommandLimiter(pipe.limits, 0.01, 'acceleration')
+    jerk_limits = limits_from(chain, limit_values(chain, True))
+    ruckig_limiter = CommandLimiter(jerk_limits, 0.01, 'ruckig', compiled=True)
+    otg, otg_in, otg_out = _ruckig_alone(jerk_limits, dof)
     jacobian_into = ctl.kinematics.compiled_jacobian()
     compiled = loops.compiled()
     assert jacobian_into is not None and compiled is not None, 'numba is not installed'
@@ -268,8 +288,16 @@ def time_stages(chain, reference, qs, twists):
         t.append(clock())
         python_limiter.step(out.q_dot, q)
         t.append(clock())
+        ruckig_limiter.step(out.q_dot, q)
+        t.append(clock())
+        otg_in.target_velocity = out.q_dot.tolist()
+        t.append(clock())
+        otg.update(otg_in, otg_out)
+        t.append(clock())
+        otg_in.current_velocity = otg_out.new_velocity
+        otg_in.current_acceleration = otg_out.new_acceleration
         d = np.diff(t)
-        for name, dt in zip(names, [d[0], d[2], *d[3:]]):
+        for name, dt in zip(names, [d[0], d[2], *d[3:-2], d[-1]]):
             times[name].append(dt)
         look_ahead += sv[0] / sv[-1] > s.control.singularity_slowdown_threshold
     share = look_ahead / len(qs), ctl.certified_steps / len(qs)

@@ -3,6 +3,7 @@ then a broken description, malformed joint states and markers it cannot draw. It
 running, names each problem in its log and on /diagnostics, and publishes no command."""
 
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
@@ -29,19 +30,29 @@ def test_bad_input_is_named_and_never_moves_the_arm(probe):
         scene = probe.publisher(MarkerArray, '/ik_rate_node/scene_state')
         probe.wait_for_subscribers(states)
         probe.wait_for_subscribers(scene)
-        states.publish(JointState(name=['shoulder_pan_joint'], position=[math.nan]))
-        states.publish(JointState(name=['shoulder_pan_joint', 'elbow_joint'], position=[0.1]))
         marker = Marker(type=Marker.CUBE, ns='obstacle', id=1)
         marker.header.frame_id = 'no_such_link'
         marker.scale.x = marker.scale.y = marker.scale.z = 0.1
         marker.pose.orientation.w = 1.0
-        scene.publish(MarkerArray(markers=[marker]))
         description.publish(String(data='<robot name="broken"><link name="a"/>'))
         wanted = ('non-finite positions', '2 names and 1 positions', 'no_such_link')
         wanted += ('invalid_model',)
-        assert probe.spin_until(lambda: all(w in view.output() for w in wanted), 30.0), (
-            view.output()[-3000:]
-        )
+        sent = [-math.inf]
+
+        def named():
+            # the bad messages again every 0.5 s until the view has named them all: a
+            # best-effort message sent while the view's side of the match is still being
+            # discovered is lost, and losing one is not what this test is about
+            if time.monotonic() - sent[0] > 0.5:
+                sent[0] = time.monotonic()
+                states.publish(JointState(name=['shoulder_pan_joint'], position=[math.nan]))
+                states.publish(
+                    JointState(name=['shoulder_pan_joint', 'elbow_joint'], position=[0.1])
+                )
+                scene.publish(MarkerArray(markers=[marker]))
+            return all(w in view.output() for w in wanted)
+
+        assert probe.spin_until(named, 30.0), view.output()[-3000:]
         assert probe.spin_until(
             lambda: any(
                 s.name.endswith('arm_view') and s.level[0] > 0
