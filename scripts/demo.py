@@ -267,6 +267,12 @@ def main():
     )
     measured_accel = np.abs(np.diff(Qd, axis=0) / np.diff(ts)[:, None]).max()
     print(f'max joint acceleration measured in the physics: {measured_accel:.4g} rad/s^2')
+    # what shapes that measure: commands that come late (the sim's ramp catches up) and joint
+    # states stamped close together
+    print(
+        f'longest gap between commands: {gaps.max() * 1e3:.3g} ms; shortest interval between '
+        f'joint states: {np.diff(ts).min() * 1e3:.3g} ms'
+    )
     print(f'max |measured - commanded| joint velocity: {lag_error:.4g} rad/s')
     path_length = np.linalg.norm(np.diff(tool, axis=0), axis=1).sum()
     rest = np.abs(Qd[-1]).max()
