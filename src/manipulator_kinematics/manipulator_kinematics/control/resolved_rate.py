@@ -251,6 +251,27 @@ class ResolvedRateController:
         self._cert_damping: Union[float, NDArray[np.float64]] = (
             self._cert_lam2 * np.eye(k) if self._cert_lam2 > 0.0 else 0.0
         )
+        # with the compiled kernel and loops, the period's solve is one call (loops.plain_solve)
+        # with the constants in one array
+        self._plain_solve = (
+            self._loops.plain_solve
+            if self._loops is not None and self._jacobian_into is not None
+            else None
+        )
+        self._plain_parameters = p = np.zeros(loops.PLAIN_SLOWDOWN + 1)
+        p[loops.PLAIN_NO_OVERFLOW] = NO_OVERFLOW_TWIST
+        p[loops.PLAIN_CERTIFIABLE] = 1.0 if self._certifiable else 0.0
+        p[loops.PLAIN_CERT_LAM2] = self._cert_lam2
+        p[loops.PLAIN_CERT_CAP] = self._cert_cap
+        p[loops.PLAIN_CERT_FLOOR] = self._cert_floor
+        p[loops.PLAIN_KIND] = self._solver_kind
+        p[loops.PLAIN_DAMPING] = solver.damping
+        p[loops.PLAIN_EPSILON] = solver.singularity_epsilon
+        p[loops.PLAIN_LAMBDA_MAX] = solver.lambda_max
+        p[loops.PLAIN_CUTOFF] = solver.pinv_cutoff
+        p[loops.PLAIN_SINGULAR_FLOOR] = SINGULAR_VALUE_FLOOR
+        p[loops.PLAIN_SLOWDOWN] = self._slowdown
+        self._probe = np.empty(chain.dof)
 
     def reset(self) -> None:
         """Forget the singularity stage's halt (the next step starts clear)."""
@@ -359,10 +380,71 @@ class ResolvedRateController:
             The step's q_dot (rad/s or m/s), singularity state, condition number and scale.
         """
         if self._fast:
-            out = self._step_plain(np.asarray(q, dtype=float), twist_base, dt)
+            if self._plain_solve is not None:
+                out = self._step_compiled(q, twist_base, dt)
+            else:
+                out = self._step_plain(np.asarray(q, dtype=float), twist_base, dt)
             if out is not None:
                 return out
         return self.reference_step(q, twist_base, dt)
+
+    def _step_compiled(
+        self, q: ArrayLike, twist_base: Union[Sequence[float], np.ndarray], dt: float
+    ) -> Optional[StepResult]:
+        """_step_plain with the compiled kernel and loops: J, then the certificate or the SVD
+        solve and the look-ahead's probe in one call (kernels.loops.plain_solve), the probe's
+        J and singular values, and the singularity stage; the same operations as _step_plain's
+        compiled branches, so the same bits. None where _step_plain would answer None (an
+        input that is not a float64 vector of the right length, a non-finite J, a huge
+        twist), which reference_step then takes."""
+        qa = loops.machine_array(np.asarray(q, dtype=float))
+        v = loops.machine_array(np.asarray(twist_base, dtype=float))
+        if qa.shape != self._q_shape or v.shape != (6,):
+            return None
+        jacobian_into, J = self._jacobian_into, self._J_view
+        assert jacobian_into is not None and self._plain_solve is not None
+        if not jacobian_into(qa, self._tcp_array, self._J_buffer):
+            return None
+        q_dot = np.empty(self.chain.dof)
+        s = self._s_buffer
+        try:
+            result, cond = self._plain_solve(
+                J,
+                v,
+                qa,
+                self._plain_parameters,
+                self._halted,
+                dt if dt > MIN_PROBE_STEP else MIN_PROBE_STEP,
+                q_dot,
+                s,
+                self._probe,
+            )
+        except Exception:  # (none expected: the reference path says what it does)
+            return None
+        if result == loops.PLAIN_CERTIFIED:
+            self.certified_steps += 1
+            return StepResult(q_dot, Singularity.CLEAR, None, 1.0, True, self._J_buffer.copy())
+        if result == loops.PLAIN_SOLVED:  # (the stage is clear: cond <= slowdown, no halt)
+            return StepResult(q_dot, Singularity.CLEAR, cond, 1.0)
+        if result == loops.PLAIN_INVALID:
+            return StepResult(np.zeros(self.chain.dof), Singularity.CLEAR, cond, 0.0, False)
+        if result == loops.PLAIN_FALLBACK:
+            return None
+        moving_away = False
+        if result == loops.PLAIN_LOOK_AHEAD:
+            probe = self._probe
+            if jacobian_into(probe, self._tcp_array, self._J_buffer):
+                self._loops.singular_values(J, s)  # type: ignore[union-attr]
+                s_max, s_min = s[0], s[-1]
+                cp = s_max / s_min if s_min > SINGULAR_VALUE_FLOOR else math.inf
+            else:
+                cp = self._condition(probe.copy())
+            moving_away = cp < cond * (1.0 - LOOK_AHEAD_MARGIN)
+        state, scale = self._singularity_scale(cond, moving_away)
+        if scale == 1.0:  # x * 1.0 is x: q_dot itself
+            return StepResult(q_dot, state, cond, scale)
+        # (q_dot is finite, plain_solve checked it, and the factor is in [0, 1): so is this)
+        return StepResult(q_dot * scale, state, cond, scale)
 
     def _step_plain(
         self, q: NDArray[np.float64], twist_base: Union[Sequence[float], np.ndarray], dt: float

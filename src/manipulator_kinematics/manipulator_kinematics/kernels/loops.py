@@ -16,6 +16,9 @@ Each function here is the twin of a Python method that stays the reference and t
   :func:`singular_values` for its look-ahead: a one-sided Jacobi SVD and the solver's gains and
   products as loops (the Python path calls the gufunc behind ``numpy.linalg.svd``, LAPACK's
   gesdd, and numpy's products: the same singular values and q_dot up to rounding);
+* :func:`plain_solve` — that method's period in one call: the certificate, else the SVD solve,
+  and the look-ahead's probe (the controller then evaluates J there and calls
+  :func:`singular_values`);
 * :func:`collision_scale` — the collision stage's prediction between distance checks;
 * :func:`qp_box` — ``CommandLimiter.bounds`` (the box of ``solver: qp``): the same bits;
 * :func:`velocity_qp` — ``solve_velocity_qp`` (control/qp_velocity.py) without DAQP: the same
@@ -61,6 +64,29 @@ PINV, DLS, ADAPTIVE_DLS = range(3)
 # 6 x 7 Jacobian takes 5 to 8, the last one finding every pair orthogonal)
 JACOBI_TOLERANCE = 1e-15
 JACOBI_SWEEPS = 30
+# plain_solve's results, and the rows of its parameters
+(
+    PLAIN_CERTIFIED,
+    PLAIN_SOLVED,
+    PLAIN_LOOK_AHEAD,
+    PLAIN_NOT_AWAY,
+    PLAIN_INVALID,
+    PLAIN_FALLBACK,
+) = range(6)
+(
+    PLAIN_NO_OVERFLOW,
+    PLAIN_CERTIFIABLE,
+    PLAIN_CERT_LAM2,
+    PLAIN_CERT_CAP,
+    PLAIN_CERT_FLOOR,
+    PLAIN_KIND,
+    PLAIN_DAMPING,
+    PLAIN_EPSILON,
+    PLAIN_LAMBDA_MAX,
+    PLAIN_CUTOFF,
+    PLAIN_SINGULAR_FLOOR,
+    PLAIN_SLOWDOWN,
+) = range(12)
 # velocity_qp's results, and box_qp's per-joint bound states
 QP_SOLVED, QP_REFUSED, QP_UNSOLVED = range(3)
 QP_FREE, QP_AT_LOWER, QP_AT_UPPER, QP_FIXED = range(4)
@@ -848,6 +874,86 @@ def svd_solve(
     return True
 
 
+def plain_solve(
+    J: np.ndarray,
+    v: np.ndarray,
+    q: np.ndarray,
+    parameters: np.ndarray,
+    halted: bool,
+    probe_step: float,
+    q_dot: np.ndarray,
+    s: np.ndarray,
+    probe: np.ndarray,
+) -> tuple:
+    """The solve of ResolvedRateController._step_plain in one call: the spectral certificate
+    (:func:`spectral_solve`, unless ``halted``), else the SVD solve (:func:`svd_solve`), then
+    the look-ahead's probe q + q_dot h where the singularity stage needs it (cond(J) above the
+    slowdown threshold, or ``halted``). The caller evaluates J at the probe and decides the
+    stage's state; this only spares it the calls and checks in between.
+
+    Args:
+        J: this period's 6 x n Jacobian, C-contiguous and finite.
+        v: the 6-vector twist (base axes).
+        q: the n positions J was evaluated at.
+        parameters: the controller's constants, indexed by the PLAIN_* rows.
+        halted: the singularity stage holds a halt (no certificate then).
+        probe_step: h, the look-ahead's step (s).
+        q_dot: the n-vector solution (written).
+        s: the min(6, n) singular values, descending (written unless PLAIN_CERTIFIED).
+        probe: the n probe positions (written with PLAIN_LOOK_AHEAD).
+
+    Returns:
+        (result, cond): PLAIN_CERTIFIED (q_dot is the certified solve; cond not computed,
+        nan), PLAIN_SOLVED (the SVD solve, no look-ahead needed), PLAIN_LOOK_AHEAD (the probe
+        is written and finite), PLAIN_NOT_AWAY (a look-ahead is needed and its answer is
+        known, not moving away: the probe is q itself, q_dot = 0, or not finite),
+        PLAIN_INVALID (q_dot is not finite) or PLAIN_FALLBACK (a twist component at or beyond
+        the overflow bound: the caller's reference path takes it); cond is
+        sigma_max / sigma_min (inf at or below the singular-value floor).
+    """
+    m, n = J.shape
+    bound = parameters[PLAIN_NO_OVERFLOW]
+    for i in range(v.shape[0]):
+        if not abs(v[i]) < bound:
+            return PLAIN_FALLBACK, math.nan
+    if not halted and parameters[PLAIN_CERTIFIABLE] != 0.0:
+        if _spectral_solve_c(
+            J,
+            v,
+            parameters[PLAIN_CERT_LAM2],
+            parameters[PLAIN_CERT_CAP],
+            parameters[PLAIN_CERT_FLOOR],
+            q_dot,
+        ):
+            return PLAIN_CERTIFIED, math.nan
+    solved = _svd_solve_c(
+        J,
+        v,
+        int(parameters[PLAIN_KIND]),
+        parameters[PLAIN_DAMPING],
+        parameters[PLAIN_EPSILON],
+        parameters[PLAIN_LAMBDA_MAX],
+        parameters[PLAIN_CUTOFF],
+        q_dot,
+        s,
+    )
+    s_min = s[min(m, n) - 1]
+    cond = s[0] / s_min if s_min > parameters[PLAIN_SINGULAR_FLOOR] else math.inf
+    if not solved:
+        return PLAIN_INVALID, cond
+    if not (cond > parameters[PLAIN_SLOWDOWN] or halted):
+        return PLAIN_SOLVED, cond
+    still = True
+    for i in range(n):
+        x = q[i] + q_dot[i] * probe_step
+        if not math.isfinite(x):
+            return PLAIN_NOT_AWAY, cond
+        probe[i] = x
+        still = still and q_dot[i] == 0.0
+    # (q_dot = 0: the probe is q, whose cond is this one; it does not move away)
+    return (PLAIN_NOT_AWAY if still else PLAIN_LOOK_AHEAD), cond
+
+
 def qp_box(
     q: np.ndarray,
     table: np.ndarray,
@@ -1327,6 +1433,7 @@ _gram_c = _gram
 _finite_of_length_c = finite_of_length
 _gradient_entry_c = _gradient_entry
 _one_sided_jacobi_c, _column_norms_descending_c = _one_sided_jacobi, _column_norms_descending
+_spectral_solve_c, _svd_solve_c = spectral_solve, svd_solve
 
 
 class CompiledLoops(NamedTuple):
@@ -1337,6 +1444,7 @@ class CompiledLoops(NamedTuple):
     ruckig_box: Callable[..., None]
     spectral_solve: Callable[..., bool]
     svd_solve: Callable[..., bool]
+    plain_solve: Callable[..., tuple]
     singular_values: Callable[..., None]
     collision_scale: Callable[..., tuple]
     qp_box: Callable[..., None]
@@ -1372,6 +1480,7 @@ def compiled() -> Optional[CompiledLoops]:
     global _jerk_stop_speed_c, _stop_and_scale_c, _clip_to_c
     global _nan_max, _nan_min, _fmin, _cholesky_lower, _shifted_is_definite, _box_qp_c, _gram_c
     global _finite_of_length_c, _gradient_entry_c, _one_sided_jacobi_c, _column_norms_descending_c
+    global _spectral_solve_c, _svd_solve_c
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
     try:
@@ -1396,6 +1505,7 @@ def compiled() -> Optional[CompiledLoops]:
     _one_sided_jacobi_c = jit(_one_sided_jacobi)
     _column_norms_descending_c = jit(_column_norms_descending)
     _shifted_is_definite = jit(_shifted_is_definite)
+    _spectral_solve_c, _svd_solve_c = jit(spectral_solve), jit(svd_solve)
     # velocity_qp with its one signature: an argument of another type or layout raises
     # TypeError (its caller then takes solve_velocity_qp) instead of compiling in a period
     vector, matrix = numba.float64[::1], numba.float64[:, ::1]
@@ -1417,8 +1527,9 @@ def compiled() -> Optional[CompiledLoops]:
         jit(limit_ramp),
         jit(ruckig_target),
         jit(ruckig_box),
-        jit(spectral_solve),
-        jit(svd_solve),
+        _spectral_solve_c,
+        _svd_solve_c,
+        jit(plain_solve),
         jit(singular_values),
         jit(collision_scale),
         jit(qp_box),
@@ -1443,6 +1554,12 @@ def compiled() -> Optional[CompiledLoops]:
     loops.spectral_solve(J, np.ones(2), 0.0, 100.0, 0.0, np.zeros(3))
     loops.svd_solve(J, np.ones(2), ADAPTIVE_DLS, 0.05, 0.04, 0.1, 1e-4, np.zeros(3), np.zeros(2))
     loops.singular_values(J, np.zeros(2))
+    parameters = np.zeros(PLAIN_SLOWDOWN + 1)
+    parameters[PLAIN_NO_OVERFLOW], parameters[PLAIN_CERTIFIABLE] = 1e150, 1.0
+    parameters[PLAIN_CERT_CAP], parameters[PLAIN_SLOWDOWN] = 30.0, 30.0
+    loops.plain_solve(
+        J, np.ones(2), np.zeros(3), parameters, False, 0.01, np.zeros(3), np.zeros(2), np.zeros(3)
+    )
     z, e = np.zeros(n), np.zeros(0)
     loops.collision_scale(np.ones((1, n)), np.ones(1), np.ones(1), z, z, e, z, z, np.ones(8))
     lower, upper = -np.ones(n), np.ones(n)
