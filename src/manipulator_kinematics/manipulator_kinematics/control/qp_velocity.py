@@ -386,3 +386,60 @@ def solve_velocity_qp_compiled(
     if solved != loops.QP_SOLVED:  # shapes, terms or bounds it refuses, or a problem it
         return None  # gives up on
     return QpResult(q_dot, state != loops.QP_FREE, iterations, OPTIMAL)
+
+
+def solve_velocity_qp_in_box_compiled(
+    kernels: CompiledLoops,
+    J: NDArray[np.float64],
+    v: NDArray[np.float64],
+    box: tuple,
+    *,
+    weight: Optional[NDArray[np.float64]] = None,
+    damping: float = 0.0,
+    nullspace_velocity: Optional[NDArray[np.float64]] = None,
+    nullspace_weight: float = 1e-6,
+    singularity_epsilon: float = 0.0,
+    lambda_max: float = 0.0,
+) -> Optional[tuple[NDArray[np.float64], NDArray[np.int8], int, int]]:
+    """:func:`solve_velocity_qp_compiled` with the limiter's box computed in the same call
+    (kernels.loops.qp_period: qp_box, then velocity_qp; the same bits as the two calls).
+
+    Args:
+        kernels: the compiled loops (kernels.loops.compiled()).
+        J: (m, n) task Jacobian (rows already masked), float64.
+        v: (m,) task velocity.
+        box: CommandLimiter.compiled_box(q): the box's inputs.
+        weight: (n, n) SPD joint metric W; None: identity.
+        damping: the constant damping factor lambda (>= 0).
+        nullspace_velocity: (n,) joint velocity z; None: 0.
+        nullspace_weight: the weight of ||q_dot - z||^2 (> 0).
+        singularity_epsilon: sigma_min below which adaptive damping starts (0: off).
+        lambda_max: the adaptive damping at sigma_min = 0.
+
+    Returns:
+        (q_dot, state, iterations, active): the solution, the bound states (kernels.loops
+        QP_FREE ...), the active-set iterations and how many bounds bind; None where
+        :func:`solve_velocity_qp` must answer (as for solve_velocity_qp_compiled).
+    """
+    n = J.shape[-1]
+    q_dot = np.empty(n)
+    state = np.empty(n, dtype=np.int8)
+    try:  # (the kernel has one signature: another dtype, rank or layout is a TypeError)
+        solved, iterations, active = kernels.qp_period(
+            J,
+            v,
+            _NO_WEIGHT if weight is None else weight,
+            damping,
+            singularity_epsilon,
+            lambda_max,
+            nullspace_weight,
+            _NO_VELOCITY if nullspace_velocity is None else nullspace_velocity,
+            *box,
+            q_dot,
+            state,
+        )
+    except TypeError:
+        return None
+    if solved != loops.QP_SOLVED:
+        return None
+    return q_dot, state, iterations, active

@@ -21,6 +21,7 @@ Each function here is the twin of a Python method that stays the reference and t
   :func:`singular_values`);
 * :func:`collision_scale` — the collision stage's prediction between distance checks;
 * :func:`qp_box` — ``CommandLimiter.bounds`` (the box of ``solver: qp``): the same bits;
+  :func:`qp_period` — the box and :func:`velocity_qp` in one call, the period of ``solver: qp``;
 * :func:`velocity_qp` — ``solve_velocity_qp`` (control/qp_velocity.py) without DAQP: the same
   QP solved by :func:`box_qp`, a primal active-set method for bounds, the same unique minimiser
   up to rounding (DAQP stays the reference and the fallback).
@@ -1285,6 +1286,62 @@ def velocity_qp(
     return QP_SOLVED, iterations
 
 
+def qp_period(
+    J: np.ndarray,
+    v: np.ndarray,
+    weight: np.ndarray,
+    damping: float,
+    epsilon: float,
+    lambda_max: float,
+    mu: float,
+    z: np.ndarray,
+    q: np.ndarray,
+    table: np.ndarray,
+    prev: np.ndarray,
+    dt: float,
+    acceleration: np.ndarray,
+    q_dot: np.ndarray,
+    state: np.ndarray,
+) -> tuple:
+    """The period of ``solver: qp`` in one call: the limiter's box (:func:`qp_box`) and the QP
+    within it (:func:`velocity_qp`), as the two calls one after the other (the same bits).
+
+    Args:
+        J: (m, n) task Jacobian.
+        v: (m,) task velocity.
+        weight: (n, n) joint metric, or 0 x 0 (identity).
+        damping: the constant damping lambda.
+        epsilon: adaptive damping: sigma_min below which it starts (0: off).
+        lambda_max: adaptive damping at sigma_min = 0.
+        mu: the weight of ||q_dot - z||^2.
+        z: (n,) null-space velocity, or empty (0).
+        q: the measured positions (qp_box's).
+        table: the limiter's table.
+        prev: the last period's command.
+        dt: the control period (s).
+        acceleration: with Ruckig, the last command's acceleration; empty without.
+        q_dot: the n-vector solution (written).
+        state: the n bound states (written: QP_FREE, QP_AT_LOWER, QP_AT_UPPER, QP_FIXED).
+
+    Returns:
+        (result, iterations, active): velocity_qp's result and iterations, and how many
+        bounds are not QP_FREE.
+    """
+    n = table.shape[1]
+    lower = np.empty(n)
+    upper = np.empty(n)
+    _qp_box_c(q, table, prev, dt, acceleration, lower, upper)
+    result, iterations = _velocity_qp_c(
+        J, v, weight, damping, epsilon, lambda_max, mu, z, lower, upper, q_dot, state
+    )
+    active = 0
+    if result == QP_SOLVED:
+        for i in range(n):
+            if state[i] != QP_FREE:
+                active += 1
+    return result, iterations, active
+
+
 def _nan_max(a: float, b: float) -> float:
     """numpy.maximum of two floats (a NaN wins)."""
     if a != a or b != b:
@@ -1434,6 +1491,7 @@ _finite_of_length_c = finite_of_length
 _gradient_entry_c = _gradient_entry
 _one_sided_jacobi_c, _column_norms_descending_c = _one_sided_jacobi, _column_norms_descending
 _spectral_solve_c, _svd_solve_c = spectral_solve, svd_solve
+_qp_box_c, _velocity_qp_c = qp_box, velocity_qp
 
 
 class CompiledLoops(NamedTuple):
@@ -1449,6 +1507,7 @@ class CompiledLoops(NamedTuple):
     collision_scale: Callable[..., tuple]
     qp_box: Callable[..., None]
     velocity_qp: Callable[..., tuple]
+    qp_period: Callable[..., tuple]
 
 
 _COMPILED: Optional[CompiledLoops] = None
@@ -1480,7 +1539,7 @@ def compiled() -> Optional[CompiledLoops]:
     global _jerk_stop_speed_c, _stop_and_scale_c, _clip_to_c
     global _nan_max, _nan_min, _fmin, _cholesky_lower, _shifted_is_definite, _box_qp_c, _gram_c
     global _finite_of_length_c, _gradient_entry_c, _one_sided_jacobi_c, _column_norms_descending_c
-    global _spectral_solve_c, _svd_solve_c
+    global _spectral_solve_c, _svd_solve_c, _qp_box_c, _velocity_qp_c
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
     try:
@@ -1523,6 +1582,26 @@ def compiled() -> Optional[CompiledLoops]:
         vector,
         numba.int8[::1],
     )
+    _qp_box_c = jit(qp_box)
+    _velocity_qp_c = numba.njit(velocity_qp_signature, cache=True, nogil=True)(velocity_qp)
+    # qp_period likewise
+    qp_period_signature = numba.types.UniTuple(numba.int64, 3)(
+        matrix,
+        vector,
+        matrix,
+        numba.float64,
+        numba.float64,
+        numba.float64,
+        numba.float64,
+        vector,
+        vector,
+        matrix,
+        vector,
+        numba.float64,
+        vector,
+        vector,
+        numba.int8[::1],
+    )
     loops = CompiledLoops(
         jit(limit_ramp),
         jit(ruckig_target),
@@ -1532,8 +1611,9 @@ def compiled() -> Optional[CompiledLoops]:
         jit(plain_solve),
         jit(singular_values),
         jit(collision_scale),
-        jit(qp_box),
-        numba.njit(velocity_qp_signature, cache=True, nogil=True)(velocity_qp),
+        _qp_box_c,
+        _velocity_qp_c,
+        numba.njit(qp_period_signature, cache=True, nogil=True)(qp_period),
     )
     n = 2
     loops.limit_ramp(
@@ -1576,6 +1656,23 @@ def compiled() -> Optional[CompiledLoops]:
         e,
         -np.ones(3),
         np.ones(3),
+        np.zeros(3),
+        np.zeros(3, dtype=np.int8),
+    )
+    loops.qp_period(
+        J,
+        np.ones(2),
+        np.eye(3),
+        0.0,
+        0.1,
+        0.1,
+        1e-6,
+        e,
+        np.zeros(3),
+        np.ones((9, 3)),
+        np.zeros(3),
+        0.01,
+        e,
         np.zeros(3),
         np.zeros(3, dtype=np.int8),
     )

@@ -348,17 +348,34 @@ class CommandLimiter:
         Returns:
             (lower, upper) arrays of joint velocities (rad/s or m/s).
         """
-        qp_box = self._qp_box
-        if qp_box is not None:
-            qa = _contiguous_vector(q, self._no_q)
-            if qa is not None:
-                self._sync_prev_array()
-                lower_a, upper_a = np.empty(self._n), np.empty(self._n)
-                jerk = self._no_q if self.jerk is None else np.array(self.jerk.acceleration)
-                qp_box(qa, self._table, self._prev_array, self.dt, jerk, lower_a, upper_a)
-                return lower_a, upper_a
+        qp_box, box = self._qp_box, self.compiled_box(q)
+        if qp_box is not None and box is not None:
+            lower_a, upper_a = np.empty(self._n), np.empty(self._n)
+            qp_box(*box, lower_a, upper_a)
+            return lower_a, upper_a
         lower, upper = self.box(q)
         return np.array(lower, dtype=float), np.array(upper, dtype=float)
+
+    def compiled_box(self, q: Optional[Floats]) -> Optional[tuple]:
+        """The inputs of the compiled box (kernels.loops.qp_box, and qp_period, which solves
+        the QP within it) but its outputs: (q, table, previous command, dt, Ruckig's last
+        acceleration or an empty array).
+
+        Args:
+            q: measured positions (rad or m; non-finite: the position limits are left open).
+
+        Returns:
+            The tuple, or None without the compiled loops or for a q that is not a float64
+            vector (or None).
+        """
+        if self._qp_box is None:
+            return None
+        qa = _contiguous_vector(q, self._no_q)
+        if qa is None:
+            return None
+        self._sync_prev_array()
+        jerk = self._no_q if self.jerk is None else np.array(self.jerk.acceleration)
+        return qa, self._table, self._prev_array, self.dt, jerk
 
     def step(
         self,

@@ -23,9 +23,9 @@ from ..control.pose_tracking import pose_error, tracking_twist
 from ..control.qp_velocity import (
     HAVE_DAQP,
     NO_DAQP,
-    QpResult,
+    OPTIMAL,
     solve_velocity_qp,
-    solve_velocity_qp_compiled,
+    solve_velocity_qp_in_box_compiled,
 )
 from ..control.resolved_rate import ResolvedRateController, Singularity, StepResult
 from ..kernels import loops
@@ -371,7 +371,6 @@ class MotionPipeline:
         if not every_row:
             J = J[mask]
         assert self.limiter is not None and self._qp is not None
-        lower, upper = self.limiter.bounds(q)
         z = None
         if c.nullspace_objective != 'none' and c.nullspace_gain != 0.0:
             z = c.nullspace_gain * objective_velocity(
@@ -382,6 +381,36 @@ class MotionPipeline:
         if not every_row:
             v = v[mask]
         W = self.controller._weight(q)
+        names = self.chain.variable_names
+        if self._qp_kernels is not None:  # the box and the QP in one compiled call
+            box = self.limiter.compiled_box(q)
+            fast = None
+            if box is not None:
+                fast = solve_velocity_qp_in_box_compiled(
+                    self._qp_kernels,
+                    J,
+                    v,
+                    box,
+                    weight=W,
+                    singularity_epsilon=c.singularity_epsilon,
+                    lambda_max=c.lambda_max,
+                    nullspace_velocity=z,
+                    nullspace_weight=secondary,
+                )
+            if fast is not None:  # (its q_dot is finite: it answers None otherwise)
+                q_dot, state, iterations, active = fast
+
+                def fast_text() -> str:  # (as text below, for OPTIMAL)
+                    t = f'qp {OPTIMAL} in {iterations} iterations'
+                    if active:
+                        bound = np.flatnonzero(state != loops.QP_FREE)
+                        t += f"; bounds active: {', '.join(names[i] for i in bound)}"
+                    return t if base is None else f'{base}; {t}'
+
+                return self._limited(
+                    q_dot, q, Status.JOINT_LIMIT if active else Status.OK, fast_text
+                )
+        lower, upper = self.limiter.bounds(q)
         terms: dict[str, Any] = dict(
             weight=W,
             singularity_epsilon=c.singularity_epsilon,
@@ -389,19 +418,14 @@ class MotionPipeline:
             nullspace_velocity=z,
             nullspace_weight=secondary,
         )
-        res: Optional[QpResult] = None
-        if self._qp_kernels is not None:  # (its q_dot is finite: it answers None otherwise)
-            res = solve_velocity_qp_compiled(self._qp_kernels, J, v, lower, upper, **terms)
-        if res is None:
-            try:
-                res = self._qp(J, v, lower, upper, **terms)
-            except ValueError as e:  # terms beyond floating point (a finite but huge command)
-                return self.stop(Status.INVALID_INPUT, f'qp solver refused the command: {e}')
-            if not np.isfinite(res.q_dot).all():
-                return self.stop(Status.INVALID_INPUT, f'qp solver: {res.status}')
+        try:
+            res = self._qp(J, v, lower, upper, **terms)
+        except ValueError as e:  # terms beyond floating point (a finite but huge command)
+            return self.stop(Status.INVALID_INPUT, f'qp solver refused the command: {e}')
+        if not np.isfinite(res.q_dot).all():
+            return self.stop(Status.INVALID_INPUT, f'qp solver: {res.status}')
         bound = bool(res.active.any())
         status = Status.JOINT_LIMIT if bound else Status.OK
-        names = self.chain.variable_names
 
         def text() -> str:  # (the names only when /diagnostics goes out)
             t = f'qp {res.status} in {res.iterations} iterations'
