@@ -522,3 +522,53 @@ def test_compiled_qp_edge_cases_are_solve_velocity_qps():
     assert solve_velocity_qp_compiled(kernels, *pinned, damping=-1.0) is None
     with pytest.raises(ValueError, match='damping'):
         solve_velocity_qp(*pinned, damping=-1.0)
+
+
+@pytest.mark.skipif(not loops.COMPILED, reason='numba')
+@pytest.mark.parametrize('smoothing', ['acceleration', 'ruckig'])
+def test_compiled_qp_in_the_box_is_the_box_then_the_qp(smoothing):
+    """The period of solver: qp in one compiled call (kernels.loops.qp_period) against the
+    limiter's box (CommandLimiter.bounds) and then the compiled QP in it: the same bits, the
+    same bound states and iterations, and the count of active bounds those states give; along
+    a Panda motion that reaches its position limits, from a moving previous command."""
+    from manipulator_kinematics.control.qp_velocity import solve_velocity_qp_in_box_compiled
+    from manipulator_kinematics.servo.joint_limits import limits_from
+    from manipulator_kinematics.servo.limiter import CommandLimiter
+
+    chain = robots.load('panda')
+    kin = ChainKernels(chain)
+    kernels = loops.compiled()
+    values = {}
+    for j in chain.variable_names:
+        values[f'joint_limits.{j}.has_acceleration_limits'] = True
+        values[f'joint_limits.{j}.max_acceleration'] = 5.0
+        values[f'joint_limits.{j}.has_jerk_limits'] = True
+        values[f'joint_limits.{j}.max_jerk'] = 100.0
+    limiter = CommandLimiter(limits_from(chain, values), 0.01, smoothing, compiled=True)
+    rng = np.random.default_rng(3)
+    lo, hi = chain.lower_limits, chain.upper_limits
+    active_seen = 0
+    for k in range(300):
+        q = lo + (hi - lo) * rng.random(chain.dof)
+        if k % 2 == 0:  # a joint at its limit
+            i = int(rng.integers(chain.dof))
+            q[i] = hi[i] - 1e-4 if rng.random() < 0.5 else lo[i] + 1e-4
+        J, v = kin.jacobian(q), rng.normal(0.0, 0.5, 6)
+        if k % 6 == 3:  # from rest, a slow twist, no joint at a limit: no bound binds
+            limiter.reset()
+            v *= 1e-4
+        options = dict(singularity_epsilon=0.04, lambda_max=0.1, nullspace_weight=1e-6)
+        lower, upper = limiter.bounds(q)
+        expected = solve_velocity_qp_compiled(kernels, J, v, lower, upper, **options)
+        fused = solve_velocity_qp_in_box_compiled(
+            kernels, J, v, limiter.compiled_box(q), **options
+        )
+        assert expected is not None and fused is not None
+        q_dot, state, iterations, active = fused
+        assert np.array_equal(q_dot, expected.q_dot)
+        assert np.array_equal(state != loops.QP_FREE, expected.active)
+        assert iterations == expected.iterations
+        assert active == int(expected.active.sum())
+        active_seen += active > 0
+        limiter.step(q_dot, q)  # the next box from a moving command
+    assert 20 < active_seen < 280, active_seen  # bounds active in some periods, not all
