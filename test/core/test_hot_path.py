@@ -636,3 +636,75 @@ def test_a_zero_twist_never_releases_a_singularity_halt(compiled):
             b = reference.reference_step(q, np.zeros(6), 1e-3)
             assert a.singularity == b.singularity == Singularity.HALT, (q5, a, b)
             assert not a.q_dot.any() and not b.q_dot.any()
+
+
+@pytest.mark.parametrize('robot', ['ur5e', 'panda'])
+@pytest.mark.parametrize(
+    'solver, margin, halt_all',
+    [('dls', 0.0, False), ('adaptive_dls', 0.05, True), ('pinv', 0.0, False)],
+)
+def test_fused_twist_period_is_the_controller_then_the_limiter(robot, solver, margin, halt_all):
+    """The pipeline's twist period in one or two compiled calls (kernels.loops.twist_period and
+    look_ahead_period) against the same pipeline running the controller's and the limiter's
+    compiled steps one after the other: the same commands bit for bit, statuses, texts,
+    singularity halts and limiter states, period by period, along a motion that passes the
+    wrist singularity (slowdown, halt, release), reaches the position limits and jumps
+    between random configurations (certified, SVD and look-ahead periods all taken)."""
+    from manipulator_kinematics.servo.commands import TwistCommand
+    from manipulator_kinematics.servo.joint_limits import limits_from
+    from manipulator_kinematics.servo.pipeline import MotionPipeline
+    from manipulator_kinematics.servo.settings import MotionSettings
+    from manipulator_kinematics.settings import build
+
+    chain = mk.chain_from_urdf(urdf_path(robot))
+    values = {}
+    for j in chain.variable_names:
+        values[f'joint_limits.{j}.has_acceleration_limits'] = True
+        values[f'joint_limits.{j}.max_acceleration'] = 8.0
+    settings = build(
+        MotionSettings,
+        {
+            'solver': solver,
+            'smoothing': 'acceleration',
+            'compiled_kernels': True,
+            'joint_limit_margin': margin,
+            'halt_all_on_limit': halt_all,
+        },
+    )
+    limits = limits_from(chain, values)
+    fused, apart = (MotionPipeline(chain, settings, limits, DT) for _ in range(2))
+    assert fused._twist_loops is not None
+    apart._twist_loops = None  # the calls one after the other
+    rng = np.random.default_rng(11)
+    lo, hi = chain.lower_limits, chain.upper_limits
+    q = 0.5 * (lo + hi)
+    wrist = 4 if robot == 'ur5e' else 5  # the joint whose zero aligns the wrist axes
+    seen = {'certified': 0, 'halt': 0, 'decelerate': 0, 'limit': 0}
+    for k in range(1, 1201):
+        now = k * 10_000_000
+        if k % 200 == 1:  # toward the wrist singularity, in joint space through the twist
+            q = lo + (hi - lo) * rng.random(chain.dof)
+            q[wrist] = 0.3
+            twist = fused.controller.jacobian(q) @ (-np.eye(chain.dof)[wrist] * 0.5)
+        elif k % 200 > 150:  # random jumps, and a joint at its limit
+            q = lo + (hi - lo) * rng.random(chain.dof)
+            i = int(rng.integers(chain.dof))
+            q[i] = hi[i] - 1e-4 if k % 2 else lo[i] + 1e-4
+            twist = rng.normal(0.0, 0.3, 6)
+        for pipe in (fused, apart):
+            pipe.joint_state(q, now)
+            pipe.submit(TwistCommand(twist), now)
+        certified = fused.controller.certified_steps
+        a, b = fused.step(now), apart.step(now)
+        assert np.array_equal(a.q_dot, b.q_dot), k
+        assert a.status == b.status and a.text() == b.text(), (k, a.text(), b.text())
+        assert fused.controller._halted == apart.controller._halted, k
+        assert fused.limiter._prev == apart.limiter._prev, k
+        assert np.array_equal(fused.limiter._prev_array, apart.limiter._prev_array), k
+        assert fused.controller.certified_steps == apart.controller.certified_steps, k
+        seen['certified'] += fused.controller.certified_steps > certified
+        seen['halt'] += a.status.name == 'HALT_SINGULARITY'
+        seen['decelerate'] += a.status.name == 'DECELERATE_SINGULARITY'
+        seen['limit'] += a.status.name == 'JOINT_LIMIT'
+        q = np.clip(q + a.q_dot * DT, lo, hi)
+    assert all(n > 5 for n in seen.values()), seen

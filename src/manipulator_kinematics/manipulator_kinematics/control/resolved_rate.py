@@ -85,6 +85,10 @@ class Singularity(Enum):
     HALT = 'halt'  # stopped (released by a motion away or a lower condition number)
 
 
+# kernels.loops.singularity_scale's states
+_SINGULARITY_STATES = (Singularity.CLEAR, Singularity.DECELERATE, Singularity.HALT)
+
+
 @dataclass
 class ControllerConfig:
     """The resolved-rate controller's settings (the same names as the ik_rate_node parameters,
@@ -258,7 +262,7 @@ class ResolvedRateController:
             if self._loops is not None and self._jacobian_into is not None
             else None
         )
-        self._plain_parameters = p = np.zeros(loops.PLAIN_SLOWDOWN + 1)
+        self._plain_parameters = p = np.zeros(loops.PLAIN_PARAMETERS)
         p[loops.PLAIN_NO_OVERFLOW] = NO_OVERFLOW_TWIST
         p[loops.PLAIN_CERTIFIABLE] = 1.0 if self._certifiable else 0.0
         p[loops.PLAIN_CERT_LAM2] = self._cert_lam2
@@ -271,6 +275,9 @@ class ResolvedRateController:
         p[loops.PLAIN_CUTOFF] = solver.pinv_cutoff
         p[loops.PLAIN_SINGULAR_FLOOR] = SINGULAR_VALUE_FLOOR
         p[loops.PLAIN_SLOWDOWN] = self._slowdown
+        p[loops.PLAIN_STOP], p[loops.PLAIN_RELEASE] = self._stop, self._release
+        p[loops.PLAIN_ZERO_SPEED], p[loops.PLAIN_STOP_BAND] = self._zero_speed, self._stop_band
+        p[loops.PLAIN_LOOK_AHEAD_MARGIN] = LOOK_AHEAD_MARGIN
         self._probe = np.empty(chain.dof)
 
     def reset(self) -> None:
@@ -605,20 +612,10 @@ class ResolvedRateController:
         Returns:
             (state, scale): the Singularity state and the factor in [0, 1] for q_dot.
         """
-        if self._halted and (cond < self._release or moving_away):
-            self._halted = False
-        if moving_away:
-            return Singularity.CLEAR, 1.0
-        stop = self._stop
-        if cond >= stop or self._halted:
-            self._halted = True
-            return Singularity.HALT, 0.0
-        if cond > self._slowdown:
-            # the factor reaches 0 a hair before the stop threshold, so that the controller's
-            # own steps, which approach the point of factor 0 asymptotically, never cross the
-            # threshold by a rounding error of cond
-            return Singularity.DECELERATE, max(0.0, (self._zero_speed - cond) / self._stop_band)
-        return Singularity.CLEAR, 1.0
+        state, scale, self._halted = loops.singularity_scale(
+            cond, moving_away, self._halted, self._plain_parameters
+        )
+        return _SINGULARITY_STATES[state], float(scale)
 
     def reference_step(
         self, q: ArrayLike, twist_base: Union[Sequence[float], np.ndarray], dt: float

@@ -87,7 +87,15 @@ JACOBI_SWEEPS = 30
     PLAIN_CUTOFF,
     PLAIN_SINGULAR_FLOOR,
     PLAIN_SLOWDOWN,
-) = range(12)
+    PLAIN_STOP,
+    PLAIN_RELEASE,
+    PLAIN_ZERO_SPEED,
+    PLAIN_STOP_BAND,
+    PLAIN_LOOK_AHEAD_MARGIN,
+    PLAIN_PARAMETERS,  # (their count)
+) = range(18)
+# the singularity stage's states (singularity_scale)
+SINGULARITY_CLEAR, SINGULARITY_DECELERATE, SINGULARITY_HALT = range(3)
 # velocity_qp's results, and box_qp's per-joint bound states
 QP_SOLVED, QP_REFUSED, QP_UNSOLVED = range(3)
 QP_FREE, QP_AT_LOWER, QP_AT_UPPER, QP_FIXED = range(4)
@@ -955,6 +963,151 @@ def plain_solve(
     return (PLAIN_NOT_AWAY if still else PLAIN_LOOK_AHEAD), cond
 
 
+def singularity_scale(
+    cond: float, moving_away: bool, halted: bool, parameters: np.ndarray
+) -> tuple:
+    """The singularity stage (ResolvedRateController._singularity_scale): a halt at the stop
+    threshold, held until cond falls below the release level or the motion lowers cond; a
+    linear slowdown from the slowdown threshold, reaching 0 at the zero-speed level; nothing
+    when ``moving_away``.
+
+    Args:
+        cond: this period's condition number.
+        moving_away: the look-ahead found cond falling.
+        halted: the stage holds a halt.
+        parameters: the controller's constants (PLAIN_SLOWDOWN, PLAIN_STOP, PLAIN_RELEASE,
+            PLAIN_ZERO_SPEED, PLAIN_STOP_BAND read).
+
+    Returns:
+        (state, scale, halted): SINGULARITY_CLEAR, _DECELERATE or _HALT, the factor in
+        [0, 1] for q_dot, and whether the stage now holds a halt.
+    """
+    if halted and (cond < parameters[PLAIN_RELEASE] or moving_away):
+        halted = False
+    if moving_away:
+        return SINGULARITY_CLEAR, 1.0, halted
+    if cond >= parameters[PLAIN_STOP] or halted:
+        return SINGULARITY_HALT, 0.0, True
+    if cond > parameters[PLAIN_SLOWDOWN]:
+        factor = (parameters[PLAIN_ZERO_SPEED] - cond) / parameters[PLAIN_STOP_BAND]
+        return SINGULARITY_DECELERATE, (factor if factor > 0.0 else 0.0), halted
+    return SINGULARITY_CLEAR, 1.0, halted
+
+
+def _scaled_and_limited(
+    state: int,
+    scale: float,
+    halted: bool,
+    q_dot: np.ndarray,
+    q: np.ndarray,
+    table: np.ndarray,
+    prev: np.ndarray,
+    dt: float,
+    halt_all: bool,
+    out: np.ndarray,
+    flags: np.ndarray,
+) -> tuple:
+    """q_dot times the singularity stage's factor, then :func:`limit_ramp` on it."""
+    if scale != 1.0:
+        for i in range(q_dot.shape[0]):
+            q_dot[i] *= scale
+    ramped, velocity_scale, held = _limit_ramp_c(q_dot, q, table, prev, dt, halt_all, out, flags)
+    return state, scale, halted, ramped, velocity_scale, held
+
+
+def twist_period(
+    J: np.ndarray,
+    v: np.ndarray,
+    q: np.ndarray,
+    parameters: np.ndarray,
+    halted: bool,
+    probe_step: float,
+    q_dot: np.ndarray,
+    s: np.ndarray,
+    probe: np.ndarray,
+    table: np.ndarray,
+    prev: np.ndarray,
+    dt: float,
+    halt_all: bool,
+    out: np.ndarray,
+    flags: np.ndarray,
+) -> tuple:
+    """A twist's period of the motion pipeline (no collision stage, no Ruckig) from this
+    period's J: :func:`plain_solve`, the singularity stage (:func:`singularity_scale`) and the
+    limiter (:func:`limit_ramp`), the operations of the controller's and the limiter's
+    compiled steps one after the other, so the same bits. Where the look-ahead must evaluate J
+    at the probe it stops after plain_solve (PLAIN_LOOK_AHEAD): the caller evaluates J there
+    and calls :func:`look_ahead_period`.
+
+    Args:
+        J, v, q, parameters, halted, probe_step, q_dot, s, probe: plain_solve's.
+        table, prev, dt, halt_all, out, flags: limit_ramp's (``out`` the command).
+
+    Returns:
+        (result, cond, state, scale, halted, ramped, velocity_scale, held): plain_solve's
+        result and cond, then, unless the result is PLAIN_LOOK_AHEAD, PLAIN_INVALID or
+        PLAIN_FALLBACK (nothing else done), the singularity stage's state, factor and halt,
+        and limit_ramp's results.
+    """
+    result, cond = _plain_solve_c(J, v, q, parameters, halted, probe_step, q_dot, s, probe)
+    if result == PLAIN_LOOK_AHEAD or result == PLAIN_INVALID or result == PLAIN_FALLBACK:
+        return result, cond, SINGULARITY_CLEAR, 1.0, halted, False, 1.0, 0
+    if result == PLAIN_NOT_AWAY:
+        state, scale, halted = singularity_scale_c(cond, False, halted, parameters)
+    else:  # (certified or solved: no halt, cond at most the slowdown threshold)
+        state, scale = SINGULARITY_CLEAR, 1.0
+    state, scale, halted, ramped, velocity_scale, held = _scaled_and_limited_c(
+        state, scale, halted, q_dot, q, table, prev, dt, halt_all, out, flags
+    )
+    return result, cond, state, scale, halted, ramped, velocity_scale, held
+
+
+def look_ahead_period(
+    J: np.ndarray,
+    cond: float,
+    measure: bool,
+    probe_cond: float,
+    parameters: np.ndarray,
+    halted: bool,
+    s: np.ndarray,
+    q_dot: np.ndarray,
+    q: np.ndarray,
+    table: np.ndarray,
+    prev: np.ndarray,
+    dt: float,
+    halt_all: bool,
+    out: np.ndarray,
+    flags: np.ndarray,
+) -> tuple:
+    """The rest of :func:`twist_period` after PLAIN_LOOK_AHEAD: the probe's condition number
+    (:func:`singular_values` of J, evaluated at the probe, when ``measure``; else
+    ``probe_cond``), the command moving away where it is below cond by more than the
+    look-ahead margin, the singularity stage and the limiter.
+
+    Args:
+        J: J at the probe (when ``measure``).
+        cond: this period's condition number.
+        measure: take the probe's condition number from J.
+        probe_cond: the probe's condition number (without ``measure``).
+        parameters, halted: as for twist_period.
+        s: work space for the singular values (written when ``measure``).
+        q_dot, q, table, prev, dt, halt_all, out, flags: as for twist_period.
+
+    Returns:
+        (state, scale, halted, ramped, velocity_scale, held), as twist_period's.
+    """
+    cp = probe_cond
+    if measure:
+        _singular_values_c(J, s)
+        s_min = s[s.shape[0] - 1]
+        cp = s[0] / s_min if s_min > parameters[PLAIN_SINGULAR_FLOOR] else math.inf
+    moving_away = cp < cond * (1.0 - parameters[PLAIN_LOOK_AHEAD_MARGIN])
+    state, scale, halted = singularity_scale_c(cond, moving_away, halted, parameters)
+    return _scaled_and_limited_c(
+        state, scale, halted, q_dot, q, table, prev, dt, halt_all, out, flags
+    )
+
+
 def qp_box(
     q: np.ndarray,
     table: np.ndarray,
@@ -1492,12 +1645,16 @@ _gradient_entry_c = _gradient_entry
 _one_sided_jacobi_c, _column_norms_descending_c = _one_sided_jacobi, _column_norms_descending
 _spectral_solve_c, _svd_solve_c = spectral_solve, svd_solve
 _qp_box_c, _velocity_qp_c = qp_box, velocity_qp
+_plain_solve_c, _singular_values_c, _limit_ramp_c = plain_solve, singular_values, limit_ramp
+singularity_scale_c, _scaled_and_limited_c = singularity_scale, _scaled_and_limited
 
 
 class CompiledLoops(NamedTuple):
     """The loops of this module compiled by numba."""
 
     limit_ramp: Callable[..., tuple]
+    twist_period: Callable[..., tuple]
+    look_ahead_period: Callable[..., tuple]
     ruckig_target: Callable[..., tuple]
     ruckig_box: Callable[..., None]
     spectral_solve: Callable[..., bool]
@@ -1540,6 +1697,8 @@ def compiled() -> Optional[CompiledLoops]:
     global _nan_max, _nan_min, _fmin, _cholesky_lower, _shifted_is_definite, _box_qp_c, _gram_c
     global _finite_of_length_c, _gradient_entry_c, _one_sided_jacobi_c, _column_norms_descending_c
     global _spectral_solve_c, _svd_solve_c, _qp_box_c, _velocity_qp_c
+    global _plain_solve_c, _singular_values_c, _limit_ramp_c, singularity_scale_c
+    global _scaled_and_limited_c
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
     try:
@@ -1565,6 +1724,9 @@ def compiled() -> Optional[CompiledLoops]:
     _column_norms_descending_c = jit(_column_norms_descending)
     _shifted_is_definite = jit(_shifted_is_definite)
     _spectral_solve_c, _svd_solve_c = jit(spectral_solve), jit(svd_solve)
+    _plain_solve_c, _singular_values_c = jit(plain_solve), jit(singular_values)
+    _limit_ramp_c, singularity_scale_c = jit(limit_ramp), jit(singularity_scale)
+    _scaled_and_limited_c = jit(_scaled_and_limited)
     # velocity_qp with its one signature: an argument of another type or layout raises
     # TypeError (its caller then takes solve_velocity_qp) instead of compiling in a period
     vector, matrix = numba.float64[::1], numba.float64[:, ::1]
@@ -1603,13 +1765,15 @@ def compiled() -> Optional[CompiledLoops]:
         numba.int8[::1],
     )
     loops = CompiledLoops(
-        jit(limit_ramp),
+        _limit_ramp_c,
+        jit(twist_period),
+        jit(look_ahead_period),
         jit(ruckig_target),
         jit(ruckig_box),
         _spectral_solve_c,
         _svd_solve_c,
-        jit(plain_solve),
-        jit(singular_values),
+        _plain_solve_c,
+        _singular_values_c,
         jit(collision_scale),
         _qp_box_c,
         _velocity_qp_c,
@@ -1634,11 +1798,46 @@ def compiled() -> Optional[CompiledLoops]:
     loops.spectral_solve(J, np.ones(2), 0.0, 100.0, 0.0, np.zeros(3))
     loops.svd_solve(J, np.ones(2), ADAPTIVE_DLS, 0.05, 0.04, 0.1, 1e-4, np.zeros(3), np.zeros(2))
     loops.singular_values(J, np.zeros(2))
-    parameters = np.zeros(PLAIN_SLOWDOWN + 1)
+    parameters = np.zeros(PLAIN_PARAMETERS)
     parameters[PLAIN_NO_OVERFLOW], parameters[PLAIN_CERTIFIABLE] = 1e150, 1.0
     parameters[PLAIN_CERT_CAP], parameters[PLAIN_SLOWDOWN] = 30.0, 30.0
-    loops.plain_solve(
-        J, np.ones(2), np.zeros(3), parameters, False, 0.01, np.zeros(3), np.zeros(2), np.zeros(3)
+    parameters[PLAIN_STOP], parameters[PLAIN_STOP_BAND] = 40.0, 10.0
+    z3, s2, flags3 = np.zeros(3), np.zeros(2), np.zeros(3, dtype=np.int8)
+    loops.plain_solve(J, np.ones(2), z3, parameters, False, 0.01, np.zeros(3), s2, np.zeros(3))
+    table3 = np.ones((9, 3))
+    loops.twist_period(
+        J,
+        np.ones(2),
+        z3,
+        parameters,
+        False,
+        0.01,
+        np.zeros(3),
+        s2,
+        np.zeros(3),
+        table3,
+        z3,
+        0.01,
+        False,
+        np.zeros(3),
+        flags3,
+    )
+    loops.look_ahead_period(
+        J,
+        50.0,
+        True,
+        0.0,
+        parameters,
+        True,
+        s2,
+        np.zeros(3),
+        z3,
+        table3,
+        z3,
+        0.01,
+        False,
+        np.zeros(3),
+        flags3,
     )
     z, e = np.zeros(n), np.zeros(0)
     loops.collision_scale(np.ones((1, n)), np.ones(1), np.ones(1), z, z, e, z, z, np.ones(8))

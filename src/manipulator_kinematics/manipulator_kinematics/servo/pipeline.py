@@ -27,7 +27,12 @@ from ..control.qp_velocity import (
     solve_velocity_qp,
     solve_velocity_qp_in_box_compiled,
 )
-from ..control.resolved_rate import ResolvedRateController, Singularity, StepResult
+from ..control.resolved_rate import (
+    MIN_PROBE_STEP,
+    ResolvedRateController,
+    Singularity,
+    StepResult,
+)
 from ..kernels import loops
 from ..model.chain import SerialChain
 from ..model.scene import Scene
@@ -69,6 +74,8 @@ class MotionOutput:
 
 
 _CLEAR = Singularity.CLEAR
+# kernels.loops.singularity_scale's states as statuses
+_STATE_STATUS = (Status.OK, Status.DECELERATE_SINGULARITY, Status.HALT_SINGULARITY)
 # statuses a collision slowdown does not replace (they say more: a refusal, a singular stop)
 _KEPT = (Status.INVALID_INPUT, Status.HALT_SINGULARITY)
 
@@ -162,6 +169,17 @@ class MotionPipeline:
             )
         else:
             self.collision = None
+        # a twist's period in the compiled loops' one or two calls (_twist_period), where the
+        # controller and the limiter both take their compiled steps and nothing runs between
+        # them (no collision stage)
+        self._twist_loops = (
+            loops.compiled()
+            if self.collision is None
+            and qp is None
+            and controller._plain_solve is not None
+            and limiter._loop is not None
+            else None
+        )
 
     def set_scene(self, scene: Scene) -> None:
         """The scene the collision limit checks from the next period on (a no-op without
@@ -340,6 +358,10 @@ class MotionPipeline:
         assert twist is not None  # a TWIST decision carries its twist
         if self._qp is not None:
             return self._qp_step(q, twist, base)
+        if self._twist_loops is not None:
+            fused = self._twist_period(q, twist, base)
+            if fused is not None:
+                return fused
         result: StepResult = self.controller.step(q, twist, self.dt)
         if not result.valid:
             return self.stop(
@@ -362,6 +384,99 @@ class MotionPipeline:
             return t if base is None else f'{base}; {t}'
 
         return self._limited(result.q_dot, q, status, text)
+
+    def _twist_period(
+        self, q: np.ndarray, twist: np.ndarray, base: Optional[str]
+    ) -> Optional[MotionOutput]:
+        """step's twist period in one or two compiled calls (kernels.loops.twist_period, and
+        look_ahead_period after J at the probe): the controller's compiled step
+        (ResolvedRateController._step_compiled) and the limiter's (CommandLimiter._step_compiled)
+        with nothing between them, their operations, so the same bits and states. None where
+        either would take another path (the caller then runs them one after the other)."""
+        ctl, lim, made = self.controller, self.limiter, self._twist_loops
+        assert lim is not None and made is not None and ctl._jacobian_into is not None
+        qa = loops.machine_array(q)
+        v = loops.machine_array(np.asarray(twist, dtype=float))
+        if qa.shape != ctl._q_shape or v.shape != (6,):
+            return None
+        jacobian_into, J, tcp, buffer = (
+            ctl._jacobian_into,
+            ctl._J_view,
+            ctl._tcp_array,
+            ctl._J_buffer,
+        )
+        if not jacobian_into(qa, tcp, buffer):
+            return None
+        lim._sync_prev_array()
+        n = self.chain.dof
+        q_dot, out, s, flags = np.empty(n), np.empty(n), ctl._s_buffer, lim._flags
+        parameters, table, prev, dt = ctl._plain_parameters, lim._table, lim._prev_array, lim.dt
+        halt_all = lim.halt_all_on_limit
+        result, cond, state, scale, halted, ramped, velocity_scale, held_count = made.twist_period(
+            J,
+            v,
+            qa,
+            parameters,
+            ctl._halted,
+            self.dt if self.dt > MIN_PROBE_STEP else MIN_PROBE_STEP,
+            q_dot,
+            s,
+            ctl._probe,
+            table,
+            prev,
+            dt,
+            halt_all,
+            out,
+            flags,
+        )
+        if result == loops.PLAIN_LOOK_AHEAD:
+            probe = ctl._probe
+            measure = bool(jacobian_into(probe, tcp, buffer))
+            probe_cond = 0.0 if measure else ctl._condition(probe.copy())
+            state, scale, halted, ramped, velocity_scale, held_count = made.look_ahead_period(
+                J,
+                cond,
+                measure,
+                probe_cond,
+                parameters,
+                ctl._halted,
+                s,
+                q_dot,
+                qa,
+                table,
+                prev,
+                dt,
+                halt_all,
+                out,
+                flags,
+            )
+        elif result == loops.PLAIN_INVALID:
+            return self.stop(
+                Status.INVALID_INPUT,
+                'the command gives a non-finite joint velocity (too large a twist)',
+            )
+        elif result == loops.PLAIN_FALLBACK:
+            return None
+        ctl._halted = bool(halted)
+        J_now = None
+        if result == loops.PLAIN_CERTIFIED:
+            ctl.certified_steps += 1
+            J_now = buffer.copy()
+        lim._prev_array = out.copy()  # (the caller owns out)
+        lim._prev = lim._prev_source = out.tolist()
+        status = _STATE_STATUS[state]
+
+        def text(status: 'Status' = status) -> str:  # (as step's, for the same result)
+            c = cond
+            if J_now is not None:  # (a certified step's cond: from its J, when read)
+                c = StepResult(out, _CLEAR, None, 1.0, True, J_now).condition_number
+            return (
+                f'{status.name}; condition number {c:.4g}, scale {scale:.3g}'
+                if base is None
+                else f'{base}; {status.name}; condition number {c:.4g}, scale {scale:.3g}'
+            )
+
+        return self._output(out, lim._held(held_count), velocity_scale, ramped, q, status, text)
 
     def _qp_step(self, q: np.ndarray, twist: np.ndarray, base: Optional[str]) -> MotionOutput:
         c = self.settings.control
@@ -450,19 +565,43 @@ class MotionPipeline:
             if collision.scale < 1.0:
                 wanted = np.asarray(wanted, dtype=float) * collision.scale
         out = self.limiter.step(wanted, q)
-        if out.position_limited and status in (
+        return self._output(
+            out.q_dot,
+            out.position_limited,
+            out.velocity_scale,
+            out.acceleration_limited,
+            q,
+            status,
+            text,
+            collision,
+        )
+
+    def _output(
+        self,
+        q_dot: np.ndarray,
+        held: tuple,
+        velocity_scale: float,
+        ramped: bool,
+        q: np.ndarray,
+        status: Status,
+        text: Union[str, Callable[[], str]],
+        collision: Optional[CollisionScale] = None,
+    ) -> MotionOutput:
+        """The period's output from the limiter's command and what limited it (the joints
+        ``held`` by a position limit, the velocity factor, whether it ramped): the status the
+        limits and the collision limit give, and the text for /diagnostics."""
+        if held and status in (
             Status.OK,
             Status.VELOCITY_SCALED,
             Status.DECELERATE_SINGULARITY,
         ):
             status = Status.JOINT_LIMIT
-        elif out.velocity_scale < 1.0 and status == Status.OK:
+        elif velocity_scale < 1.0 and status == Status.OK:
             status = Status.VELOCITY_SCALED
-        if out.acceleration_limited and status == Status.OK:
+        if ramped and status == Status.OK:
             status = Status.ACCELERATION_LIMITED
         if collision is not None and collision.scale < 1.0 and status not in _KEPT:
             status = Status.HALT_COLLISION if collision.halted else Status.DECELERATE_COLLISION
-        held = out.position_limited
 
         def full_text() -> str:
             t = text() if callable(text) else text
@@ -470,11 +609,11 @@ class MotionPipeline:
                 t += '; ' + collision.text()
             if held:
                 t += f"; held by a position limit: {', '.join(held)}"
-            if out.acceleration_limited:
+            if ramped:
                 t += '; ramping within the acceleration limits'
             return t
 
-        return MotionOutput(out.q_dot, status, full_text, q, collision=collision)
+        return MotionOutput(q_dot, status, full_text, q, collision=collision)
 
     def stop(self, status: Status, reason: str, immediately: bool = False) -> MotionOutput:
         """A stop for ``reason``.
