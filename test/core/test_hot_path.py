@@ -640,16 +640,25 @@ def test_a_zero_twist_never_releases_a_singularity_halt(compiled):
 
 @pytest.mark.parametrize('robot', ['ur5e', 'panda'])
 @pytest.mark.parametrize(
-    'solver, margin, halt_all',
-    [('dls', 0.0, False), ('adaptive_dls', 0.05, True), ('pinv', 0.0, False)],
+    'solver, smoothing, margin, halt_all',
+    [
+        ('dls', 'acceleration', 0.0, False),
+        ('adaptive_dls', 'acceleration', 0.05, True),
+        ('pinv', 'acceleration', 0.0, False),
+        ('dls', 'ruckig', 0.0, False),
+        ('adaptive_dls', 'ruckig', 0.05, True),
+    ],
 )
-def test_fused_twist_period_is_the_controller_then_the_limiter(robot, solver, margin, halt_all):
+def test_fused_twist_period_is_the_controller_then_the_limiter(
+    robot, solver, smoothing, margin, halt_all
+):
     """The pipeline's twist period in one or two compiled calls (kernels.loops.twist_period and
     look_ahead_period) against the same pipeline running the controller's and the limiter's
-    compiled steps one after the other: the same commands bit for bit, statuses, texts,
-    singularity halts and limiter states, period by period, along a motion that passes the
-    wrist singularity (slowdown, halt, release), reaches the position limits and jumps
-    between random configurations (certified, SVD and look-ahead periods all taken)."""
+    compiled steps one after the other (with Ruckig: its update and the box after it in
+    Python between them): the same commands bit for bit, statuses, texts, singularity halts
+    and limiter states (Ruckig's acceleration too), period by period, along a motion that
+    passes the wrist singularity (slowdown, halt, release), reaches the position limits and
+    jumps between random configurations (certified, SVD and look-ahead periods all taken)."""
     from manipulator_kinematics.servo.commands import TwistCommand
     from manipulator_kinematics.servo.joint_limits import limits_from
     from manipulator_kinematics.servo.pipeline import MotionPipeline
@@ -661,11 +670,13 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(robot, solver, ma
     for j in chain.variable_names:
         values[f'joint_limits.{j}.has_acceleration_limits'] = True
         values[f'joint_limits.{j}.max_acceleration'] = 8.0
+        values[f'joint_limits.{j}.has_jerk_limits'] = True
+        values[f'joint_limits.{j}.max_jerk'] = 400.0
     settings = build(
         MotionSettings,
         {
             'solver': solver,
-            'smoothing': 'acceleration',
+            'smoothing': smoothing,
             'compiled_kernels': True,
             'joint_limit_margin': margin,
             'halt_all_on_limit': halt_all,
@@ -702,6 +713,9 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(robot, solver, ma
         assert fused.limiter._prev == apart.limiter._prev, k
         assert np.array_equal(fused.limiter._prev_array, apart.limiter._prev_array), k
         assert fused.controller.certified_steps == apart.controller.certified_steps, k
+        if smoothing == 'ruckig':
+            assert fused.limiter._ruckig.acceleration == apart.limiter._ruckig.acceleration, k
+            assert fused.limiter.jerk.acceleration == apart.limiter.jerk.acceleration, k
         seen['certified'] += fused.controller.certified_steps > certified
         seen['halt'] += a.status.name == 'HALT_SINGULARITY'
         seen['decelerate'] += a.status.name == 'DECELERATE_SINGULARITY'

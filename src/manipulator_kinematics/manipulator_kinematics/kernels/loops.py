@@ -1004,15 +1004,21 @@ def _scaled_and_limited(
     prev: np.ndarray,
     dt: float,
     halt_all: bool,
+    ruckig: bool,
     out: np.ndarray,
     flags: np.ndarray,
 ) -> tuple:
-    """q_dot times the singularity stage's factor, then :func:`limit_ramp` on it."""
+    """q_dot times the singularity stage's factor, then :func:`limit_ramp` on it (with
+    ``ruckig``, :func:`ruckig_target`, the pass before Ruckig's update, writing its target
+    into ``out``)."""
     if scale != 1.0:
         for i in range(q_dot.shape[0]):
             q_dot[i] *= scale
-    ramped, velocity_scale, held = _limit_ramp_c(q_dot, q, table, prev, dt, halt_all, out, flags)
-    return state, scale, halted, ramped, velocity_scale, held
+    if ruckig:
+        a, b, c = _ruckig_target_c(q_dot, q, table, dt, halt_all, out, flags)
+    else:
+        a, b, c = _limit_ramp_c(q_dot, q, table, prev, dt, halt_all, out, flags)
+    return state, scale, halted, a, b, c
 
 
 def twist_period(
@@ -1029,25 +1035,30 @@ def twist_period(
     prev: np.ndarray,
     dt: float,
     halt_all: bool,
+    ruckig: bool,
     out: np.ndarray,
     flags: np.ndarray,
 ) -> tuple:
-    """A twist's period of the motion pipeline (no collision stage, no Ruckig) from this
-    period's J: :func:`plain_solve`, the singularity stage (:func:`singularity_scale`) and the
-    limiter (:func:`limit_ramp`), the operations of the controller's and the limiter's
-    compiled steps one after the other, so the same bits. Where the look-ahead must evaluate J
-    at the probe it stops after plain_solve (PLAIN_LOOK_AHEAD): the caller evaluates J there
-    and calls :func:`look_ahead_period`.
+    """A twist's period of the motion pipeline (no collision stage) from this period's J:
+    :func:`plain_solve`, the singularity stage (:func:`singularity_scale`) and the limiter
+    (:func:`limit_ramp`; with ``ruckig`` the pass before Ruckig's update,
+    :func:`ruckig_target`, which the caller follows with Ruckig and :func:`ruckig_box`), the
+    operations of the controller's and the limiter's compiled steps one after the other, so
+    the same bits. Where the look-ahead must evaluate J at the probe it stops after plain_solve
+    (PLAIN_LOOK_AHEAD): the caller evaluates J there and calls :func:`look_ahead_period`.
 
     Args:
         J, v, q, parameters, halted, probe_step, q_dot, s, probe: plain_solve's.
-        table, prev, dt, halt_all, out, flags: limit_ramp's (``out`` the command).
+        table, prev, dt, halt_all, out, flags: limit_ramp's (``out`` the command; with
+            ``ruckig``, ruckig_target's target).
+        ruckig: the limiter smooths with Ruckig.
 
     Returns:
-        (result, cond, state, scale, halted, ramped, velocity_scale, held): plain_solve's
-        result and cond, then, unless the result is PLAIN_LOOK_AHEAD, PLAIN_INVALID or
-        PLAIN_FALLBACK (nothing else done), the singularity stage's state, factor and halt,
-        and limit_ramp's results.
+        (result, cond, state, scale, halted, a, b, c): plain_solve's result and cond, then,
+        unless the result is PLAIN_LOOK_AHEAD, PLAIN_INVALID or PLAIN_FALLBACK (nothing else
+        done), the singularity stage's state, factor and halt, and limit_ramp's results
+        (ramped, velocity factor, held count; with ``ruckig`` ruckig_target's: q known,
+        velocity factor, held count).
     """
     result, cond = _plain_solve_c(J, v, q, parameters, halted, probe_step, q_dot, s, probe)
     if result == PLAIN_LOOK_AHEAD or result == PLAIN_INVALID or result == PLAIN_FALLBACK:
@@ -1056,10 +1067,10 @@ def twist_period(
         state, scale, halted = singularity_scale_c(cond, False, halted, parameters)
     else:  # (certified or solved: no halt, cond at most the slowdown threshold)
         state, scale = SINGULARITY_CLEAR, 1.0
-    state, scale, halted, ramped, velocity_scale, held = _scaled_and_limited_c(
-        state, scale, halted, q_dot, q, table, prev, dt, halt_all, out, flags
+    state, scale, halted, a, b, c = _scaled_and_limited_c(
+        state, scale, halted, q_dot, q, table, prev, dt, halt_all, ruckig, out, flags
     )
-    return result, cond, state, scale, halted, ramped, velocity_scale, held
+    return result, cond, state, scale, halted, a, b, c
 
 
 def look_ahead_period(
@@ -1076,6 +1087,7 @@ def look_ahead_period(
     prev: np.ndarray,
     dt: float,
     halt_all: bool,
+    ruckig: bool,
     out: np.ndarray,
     flags: np.ndarray,
 ) -> tuple:
@@ -1091,7 +1103,7 @@ def look_ahead_period(
         probe_cond: the probe's condition number (without ``measure``).
         parameters, halted: as for twist_period.
         s: work space for the singular values (written when ``measure``).
-        q_dot, q, table, prev, dt, halt_all, out, flags: as for twist_period.
+        q_dot, q, table, prev, dt, halt_all, ruckig, out, flags: as for twist_period.
 
     Returns:
         (state, scale, halted, ramped, velocity_scale, held), as twist_period's.
@@ -1104,7 +1116,7 @@ def look_ahead_period(
     moving_away = cp < cond * (1.0 - parameters[PLAIN_LOOK_AHEAD_MARGIN])
     state, scale, halted = singularity_scale_c(cond, moving_away, halted, parameters)
     return _scaled_and_limited_c(
-        state, scale, halted, q_dot, q, table, prev, dt, halt_all, out, flags
+        state, scale, halted, q_dot, q, table, prev, dt, halt_all, ruckig, out, flags
     )
 
 
@@ -1647,6 +1659,7 @@ _spectral_solve_c, _svd_solve_c = spectral_solve, svd_solve
 _qp_box_c, _velocity_qp_c = qp_box, velocity_qp
 _plain_solve_c, _singular_values_c, _limit_ramp_c = plain_solve, singular_values, limit_ramp
 singularity_scale_c, _scaled_and_limited_c = singularity_scale, _scaled_and_limited
+_ruckig_target_c = ruckig_target
 
 
 class CompiledLoops(NamedTuple):
@@ -1698,7 +1711,7 @@ def compiled() -> Optional[CompiledLoops]:
     global _finite_of_length_c, _gradient_entry_c, _one_sided_jacobi_c, _column_norms_descending_c
     global _spectral_solve_c, _svd_solve_c, _qp_box_c, _velocity_qp_c
     global _plain_solve_c, _singular_values_c, _limit_ramp_c, singularity_scale_c
-    global _scaled_and_limited_c
+    global _scaled_and_limited_c, _ruckig_target_c
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
     try:
@@ -1727,6 +1740,7 @@ def compiled() -> Optional[CompiledLoops]:
     _plain_solve_c, _singular_values_c = jit(plain_solve), jit(singular_values)
     _limit_ramp_c, singularity_scale_c = jit(limit_ramp), jit(singularity_scale)
     _scaled_and_limited_c = jit(_scaled_and_limited)
+    _ruckig_target_c = jit(ruckig_target)
     # velocity_qp with its one signature: an argument of another type or layout raises
     # TypeError (its caller then takes solve_velocity_qp) instead of compiling in a period
     vector, matrix = numba.float64[::1], numba.float64[:, ::1]
@@ -1768,7 +1782,7 @@ def compiled() -> Optional[CompiledLoops]:
         _limit_ramp_c,
         jit(twist_period),
         jit(look_ahead_period),
-        jit(ruckig_target),
+        _ruckig_target_c,
         jit(ruckig_box),
         _spectral_solve_c,
         _svd_solve_c,
@@ -1805,40 +1819,15 @@ def compiled() -> Optional[CompiledLoops]:
     z3, s2, flags3 = np.zeros(3), np.zeros(2), np.zeros(3, dtype=np.int8)
     loops.plain_solve(J, np.ones(2), z3, parameters, False, 0.01, np.zeros(3), s2, np.zeros(3))
     table3 = np.ones((9, 3))
-    loops.twist_period(
-        J,
-        np.ones(2),
-        z3,
-        parameters,
-        False,
-        0.01,
-        np.zeros(3),
-        s2,
-        np.zeros(3),
-        table3,
-        z3,
-        0.01,
-        False,
-        np.zeros(3),
-        flags3,
-    )
-    loops.look_ahead_period(
-        J,
-        50.0,
-        True,
-        0.0,
-        parameters,
-        True,
-        s2,
-        np.zeros(3),
-        z3,
-        table3,
-        z3,
-        0.01,
-        False,
-        np.zeros(3),
-        flags3,
-    )
+    for ruckig in (False, True):
+        loops.twist_period(
+            J, np.ones(2), z3, parameters, False, 0.01, np.zeros(3), s2, np.zeros(3), table3, z3,
+            0.01, False, ruckig, np.zeros(3), flags3,
+        )  # fmt: skip
+        loops.look_ahead_period(
+            J, 50.0, True, 0.0, parameters, True, s2, np.zeros(3), z3, table3, z3, 0.01, False,
+            ruckig, np.zeros(3), flags3,
+        )  # fmt: skip
     z, e = np.zeros(n), np.zeros(0)
     loops.collision_scale(np.ones((1, n)), np.ones(1), np.ones(1), z, z, e, z, z, np.ones(8))
     lower, upper = -np.ones(n), np.ones(n)

@@ -462,17 +462,35 @@ class CommandLimiter:
         if w is None or qa is None:
             return None
         loops_ = self._ruckig_loops
-        ruckig = self._ruckig
+        assert loops_ is not None
+        self._sync_prev_array()
+        known, scale, held_count = loops_.ruckig_target(
+            w, qa, self._table, self.dt, self.halt_all_on_limit, self._target, self._flags
+        )
+        return self._ruckig_rest(qa, known, scale, held_count)
+
+    def _ruckig_rest(
+        self, qa: np.ndarray, known: bool, scale: float, held_count: int
+    ) -> LimitedCommand:
+        """The compiled Ruckig step after kernels.loops.ruckig_target (its target in
+        self._target, its flags in self._flags): Ruckig's update, kernels.loops.ruckig_box,
+        the state for the next period.
+
+        Args:
+            qa: the measured positions, as ruckig_target read them.
+            known: ruckig_target found them finite.
+            scale: its velocity factor.
+            held_count: how many joints it flagged.
+
+        Returns:
+            The command and what limited it.
+        """
+        loops_, ruckig = self._ruckig_loops, self._ruckig
         assert loops_ is not None and ruckig is not None and self.jerk is not None
         prev = self._prev
-        self._sync_prev_array()
-        flags, table, dt = self._flags, self._table, self.dt
-        known, scale, held_count = loops_.ruckig_target(
-            w, qa, table, dt, self.halt_all_on_limit, self._target, flags
-        )
         q_dot, ramped = ruckig.step_list(prev, self._target.tolist())
         out = np.array(q_dot, dtype=float)
-        loops_.ruckig_box(out, qa, known, table, self._prev_array, dt)
+        loops_.ruckig_box(out, qa, known, self._table, self._prev_array, self.dt)
         out_list = out.tolist()
         ruckig.follow_list(prev, q_dot, out_list)
         self.jerk.follow(ruckig.acceleration)
@@ -770,8 +788,10 @@ class _RuckigStep:
 
     @property
     def acceleration(self) -> list:
-        """The acceleration of the last command (rad/s^2 or m/s^2)."""
-        return _float_list(self._acc)
+        """The acceleration of the last command (rad/s^2 or m/s^2; not to be changed: a
+        list of floats is returned itself, never changed in place here)."""
+        acc = self._acc
+        return acc if type(acc) is list else _float_list(acc)
 
     def reset(self) -> None:
         """Forget the acceleration (a robot at rest)."""
@@ -805,7 +825,7 @@ class _RuckigStep:
         """:meth:`step` on lists of floats: (the new velocity as a list, ramping)."""
         inp = self._inp
         inp.current_velocity = previous
-        inp.current_acceleration = _float_list(self._acc)
+        inp.current_acceleration = self.acceleration
         inp.target_velocity = target
         code = self._update()
         if code < 0:

@@ -177,7 +177,7 @@ class MotionPipeline:
             if self.collision is None
             and qp is None
             and controller._plain_solve is not None
-            and limiter._loop is not None
+            and (limiter._loop is not None or limiter._ruckig_loops is not None)
             else None
         )
 
@@ -409,10 +409,11 @@ class MotionPipeline:
             return None
         lim._sync_prev_array()
         n = self.chain.dof
-        q_dot, out, s, flags = np.empty(n), np.empty(n), ctl._s_buffer, lim._flags
+        q_dot, s, flags = np.empty(n), ctl._s_buffer, lim._flags
         parameters, table, prev, dt = ctl._plain_parameters, lim._table, lim._prev_array, lim.dt
-        halt_all = lim.halt_all_on_limit
-        result, cond, state, scale, halted, ramped, velocity_scale, held_count = made.twist_period(
+        halt_all, ruckig = lim.halt_all_on_limit, lim._ruckig is not None
+        out = lim._target if ruckig else np.empty(n)  # (with Ruckig: its target)
+        result, cond, state, scale, halted, a, b, c = made.twist_period(
             J,
             v,
             qa,
@@ -426,6 +427,7 @@ class MotionPipeline:
             prev,
             dt,
             halt_all,
+            ruckig,
             out,
             flags,
         )
@@ -433,7 +435,7 @@ class MotionPipeline:
             probe = ctl._probe
             measure = bool(jacobian_into(probe, tcp, buffer))
             probe_cond = 0.0 if measure else ctl._condition(probe.copy())
-            state, scale, halted, ramped, velocity_scale, held_count = made.look_ahead_period(
+            state, scale, halted, a, b, c = made.look_ahead_period(
                 J,
                 cond,
                 measure,
@@ -447,6 +449,7 @@ class MotionPipeline:
                 prev,
                 dt,
                 halt_all,
+                ruckig,
                 out,
                 flags,
             )
@@ -462,21 +465,28 @@ class MotionPipeline:
         if result == loops.PLAIN_CERTIFIED:
             ctl.certified_steps += 1
             J_now = buffer.copy()
-        lim._prev_array = out.copy()  # (the caller owns out)
-        lim._prev = lim._prev_source = out.tolist()
+        if ruckig:  # a, b, c are ruckig_target's: q known, velocity factor, held count
+            limited = lim._ruckig_rest(qa, a, b, c)
+            out, held, velocity_scale, ramped = (
+                limited.q_dot,
+                limited.position_limited,
+                limited.velocity_scale,
+                limited.acceleration_limited,
+            )
+        else:  # limit_ramp's: ramped, velocity factor, held count
+            ramped, velocity_scale, held = a, b, lim._held(c)
+            lim._prev_array = out.copy()  # (the caller owns out)
+            lim._prev = lim._prev_source = out.tolist()
         status = _STATE_STATUS[state]
 
         def text(status: 'Status' = status) -> str:  # (as step's, for the same result)
-            c = cond
+            k = cond
             if J_now is not None:  # (a certified step's cond: from its J, when read)
-                c = StepResult(out, _CLEAR, None, 1.0, True, J_now).condition_number
-            return (
-                f'{status.name}; condition number {c:.4g}, scale {scale:.3g}'
-                if base is None
-                else f'{base}; {status.name}; condition number {c:.4g}, scale {scale:.3g}'
-            )
+                k = StepResult(out, _CLEAR, None, 1.0, True, J_now).condition_number
+            t = f'{status.name}; condition number {k:.4g}, scale {scale:.3g}'
+            return t if base is None else f'{base}; {t}'
 
-        return self._output(out, lim._held(held_count), velocity_scale, ramped, q, status, text)
+        return self._output(out, held, velocity_scale, ramped, q, status, text)
 
     def _qp_step(self, q: np.ndarray, twist: np.ndarray, base: Optional[str]) -> MotionOutput:
         c = self.settings.control
