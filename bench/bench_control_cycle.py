@@ -25,6 +25,11 @@ rate does between its periods; on a shared VM the same period then costs up to t
 ``--python``: each pipeline also with ``compiled_kernels`` false (the same arithmetic in Python,
 without numba), timed right after the compiled one on the same inputs; its row gives the ratio.
 
+``--floor``: instead, the compiled pipeline's period (dls, acceleration smoothing, the random
+set) split into its compiled calls (the Jacobian, the period's one or two fused calls, the
+Jacobian at the look-ahead's probe) and the Python around them, for the certified periods and
+the others, beside the naive reference: what the Python floor of the period is.
+
 ``--stages``: instead, the median cost of each stage of one period (adaptive_dls with
 acceleration smoothing, the random set; then solver qp's period, its box and its QP), every
 stage timed on its own in the same loop as the whole period and the naive reference, so that
@@ -340,6 +345,79 @@ def time_stages(chain, reference, qs, twists):
     return [(name, np.median(times[name]) / 1e3) for name in names + qp_names], share
 
 
+def time_floor(chain, reference, qs, twists, solver='dls'):
+    """The period split into its compiled calls and the Python around them (see --floor).
+
+    Three loops over the same inputs, each on its own: the naive reference; the whole period
+    (joint_state, submit, step) of the compiled pipeline with acceleration smoothing, each
+    period labelled certified (no SVD) or not; the same periods' compiled calls alone (the
+    Jacobian, kernels.loops.twist_period, and where it asks for the look-ahead the Jacobian at
+    the probe and look_ahead_period) with the singularity stage's halt of each period, on a
+    second pipeline's buffers.
+
+    Returns:
+        rows (group, share, whole p50, compiled calls p50, p50 of whole - calls per period,
+        naive p50), µs.
+    """
+    s = build(MotionSettings, {'solver': solver, 'smoothing': 'acceleration'})
+    limits = limits_from(chain, limit_values(chain, False))
+    pipe, calls = MotionPipeline(chain, s, limits, 0.01), MotionPipeline(chain, s, limits, 0.01)
+    assert pipe._twist_loops is not None, 'the compiled twist period is off'
+    naive = reference.time_naive(qs, twists)
+    whole, certified, now = np.empty(len(qs)), np.zeros(len(qs), dtype=bool), 0
+    halted = np.zeros(len(qs), dtype=bool)  # the singularity stage's halt before each period
+    ctl = pipe.controller
+    for k, (q, v) in enumerate(zip(qs, twists)):
+        now += 10_000_000
+        before, halted[k] = ctl.certified_steps, ctl._halted
+        t0 = time.perf_counter_ns()
+        pipe.joint_state(q, now)
+        pipe.submit(TwistCommand(v, 'base_link'), now)
+        pipe.step(now)
+        whole[k] = time.perf_counter_ns() - t0
+        certified[k] = ctl.certified_steps > before
+    c, lim, made = calls.controller, calls.limiter, loops.compiled()
+    J, buffer, tcp, jac = c._J_view, c._J_buffer, c._tcp_array, c._jacobian_into
+    n = chain.dof
+    q_dot, out = np.empty(n), np.empty(n)
+    p, s_, probe, table, prev, flags = (
+        c._plain_parameters,
+        c._s_buffer,
+        c._probe,
+        lim._table,
+        lim._prev_array,
+        lim._flags,
+    )
+    kernels = np.empty(len(qs))
+    for k, (q, v) in enumerate(zip(qs, twists)):
+        held = bool(halted[k])  # (as the pipeline's: with a halt, the SVD and the look-ahead)
+        t0 = time.perf_counter_ns()
+        jac(q, tcp, buffer)
+        r = made.twist_period(
+            J, v, q, p, held, 0.01, q_dot, s_, probe, table, prev, 0.01, False, False, out, flags
+        )
+        if r[0] == loops.PLAIN_LOOK_AHEAD:
+            jac(probe, tcp, buffer)
+            made.look_ahead_period(
+                J, r[1], True, 0.0, p, held, s_, q_dot, q, table, prev, 0.01, False, False, out,
+                flags,
+            )  # fmt: skip
+        kernels[k] = time.perf_counter_ns() - t0
+    rows = []
+    for name, mask in (('every period', np.ones(len(qs), dtype=bool)), ('certified', certified),
+                       ('not certified', ~certified)):  # fmt: skip
+        if mask.any():
+            rows.append((
+                name,
+                mask.mean(),
+                np.median(whole[mask]) / 1e3,
+                np.median(kernels[mask]) / 1e3,
+                np.median(whole[mask] - kernels[mask]) / 1e3,
+                np.median(naive) / 1e3,
+            ))  # fmt: skip
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(
         description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
@@ -359,6 +437,11 @@ def main():
     )
     ap.add_argument('--stages', action='store_true', help='the cost of each stage instead')
     ap.add_argument(
+        '--floor',
+        action='store_true',
+        help='instead, the period split into its compiled calls and the Python around them',
+    )
+    ap.add_argument(
         '--pause-us', type=float, default=0.0, help='µs slept before each timed period'
     )
     ap.add_argument(
@@ -376,6 +459,25 @@ def main():
         'near_limit': near_limit,
         'sweep': joint_sweep,
     }
+    if args.floor:
+        print(
+            '| robot | periods | share | whole period p50 (µs) | its compiled calls p50 (µs) | '
+            'the Python around them p50 (µs) | naive p50 (µs) | whole / naive |'
+        )
+        print('|---|---|---|---|---|---|---|---|')
+        for robot in args.robots.split(','):
+            urdf = str(URDF / f'{robot}.urdf')
+            chain = mk.chain_from_urdf(urdf)
+            qs = configurations(chain, args.samples, rng)
+            twists = rng.normal(0.0, 0.05, (args.samples, 6))
+            reference = PinocchioReference(chain, urdf)
+            time_floor(chain, reference, qs[:200], twists[:200])  # warm-up
+            for name, share, whole, calls, rest, naive in time_floor(chain, reference, qs, twists):
+                print(
+                    f'| {robot} | {name} | {share:.2f} | {whole:.1f} | {calls:.1f} | '
+                    f'{rest:.1f} | {naive:.1f} | {whole / naive:.2f} |'
+                )
+        return
     if args.stages:
         print('| robot | stage | median (µs) |')
         print('|---|---|---|')
