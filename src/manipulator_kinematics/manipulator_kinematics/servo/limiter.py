@@ -357,9 +357,9 @@ class CommandLimiter:
         return np.array(lower, dtype=float), np.array(upper, dtype=float)
 
     def compiled_box(self, q: Optional[Floats]) -> Optional[tuple]:
-        """The inputs of the compiled box (kernels.loops.qp_box, and qp_period, which solves
-        the QP within it) but its outputs: (q, table, previous command, dt, Ruckig's last
-        acceleration or an empty array).
+        """The arguments of the compiled box (kernels.loops.qp_box, and qp_period, which
+        solves the QP within it) before its two outputs: (q, table, previous command, dt,
+        Ruckig's last acceleration or an empty array).
 
         Args:
             q: measured positions (rad or m; non-finite: the position limits are left open).
