@@ -348,6 +348,33 @@ def test_position_limit_stops_joint_moving_toward_it(panda, halt_all):
         assert out_away.position_limited == ()
 
 
+@pytest.mark.parametrize('smoothing', ['none', 'acceleration', 'ruckig'])
+@pytest.mark.parametrize('path', ['python', 'compiled', 'reference'])
+def test_halt_all_ignores_a_rounding_speed_toward_a_limit(panda, smoothing, path):
+    """With halt_all_on_limit, panda_joint4 at its upper limit: a command of 1e-16 rad/s toward
+    it (a zero that the solver rounded, on either side of 0) stops that joint alone, and the
+    others move as commanded; 1e-6 rad/s toward it stops them all. Python, compiled and
+    reference_step alike (before, the sign of the rounding halted the arm or not)."""
+    values = {}
+    for j in panda.variable_names:
+        values[f'joint_limits.{j}.has_acceleration_limits'] = True
+        values[f'joint_limits.{j}.max_acceleration'] = 1e3
+        values[f'joint_limits.{j}.has_jerk_limits'] = True
+        values[f'joint_limits.{j}.max_jerk'] = 1e6
+    limits = limits_from(panda, values)
+    q = PANDA_Q0.copy()
+    q[3] = panda.upper_limits[3]
+    for toward, halts in ((1e-16, False), (1e-6, True)):
+        limiter = CommandLimiter(
+            limits, DT, smoothing, 0.0, halt_all_on_limit=True, compiled=path == 'compiled'
+        )
+        step = limiter.reference_step if path == 'reference' else limiter.step
+        wanted = np.array([0.1, 0.0, 0.0, toward, 0.0, 0.0, 0.0])
+        out = step(wanted, q)
+        assert out.q_dot[3] == 0.0 and out.position_limited == ('panda_joint4',)
+        assert (out.q_dot[0] == 0.0) == halts, (toward, out.q_dot)
+
+
 def test_ruckig_takes_an_acceleration_past_its_limit_by_the_ramp_tolerance():
     """The bounds can leave the acceleration max_acceleration (1 + RAMP_TOLERANCE) (a joint
     boxed at the band's edge); Ruckig's phase synchronisation raised on this state (found by

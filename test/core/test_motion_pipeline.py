@@ -292,3 +292,47 @@ def test_compiled_qp_pipeline_is_the_daqp_pipeline(overrides):
         slow.limiter.take_state(fast.limiter)
         q = np.clip(q + a.q_dot * DT, PANDA.lower_limits, PANDA.upper_limits)
     assert limited > 50
+
+
+@pytest.mark.parametrize('compiled', [False, True])
+@pytest.mark.parametrize(
+    'bad, words',
+    [
+        ([np.nan, 0, 0, -1.5, 0, 1.5, 0], 'non-finite position'),
+        ([0, 0, np.inf, -1.5, 0, 1.5, 0], 'non-finite position'),
+        ([0.1, -0.4, 0.2], 'shape (3,)'),
+        ([0.1] * 9, 'shape (9,)'),
+    ],
+)
+def test_a_bad_joint_state_is_a_stop_not_an_exception(compiled, bad, words):
+    """Joint positions that are not finite, or of another length than the chain's, reach the
+    pipeline: every period is a stop (INVALID_INPUT, the text naming them) that ramps the
+    moving command down within the limits, never an exception; valid positions resume."""
+    pipe, limits = make_pipeline(solver='dls', compiled_kernels=compiled)
+    twist = np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.1])
+    t = 0
+    for _ in range(20):  # moving
+        t += MS
+        pipe.joint_state(Q0, t)
+        pipe.submit(TwistCommand(twist), t)
+        out = pipe.step(t)
+    moving = np.abs(out.q_dot).max()
+    assert moving > 0.0
+    previous = out.q_dot
+    for k in range(200):
+        t += MS
+        pipe.joint_state(np.array(bad, dtype=float), t)
+        pipe.submit(TwistCommand(twist), t)
+        out = pipe.step(t)
+        assert out.status == Status.INVALID_INPUT, k
+        text = out.text() if callable(out.text) else out.text
+        assert words in text, text
+        assert np.all(np.isfinite(out.q_dot))
+        change = np.abs(out.q_dot - previous)
+        assert np.all(change <= np.asarray(limits.max_acceleration) * DT * (1 + 1e-9)), k
+        previous = out.q_dot
+    assert not out.q_dot.any()  # stopped, at exactly zero
+    t += MS
+    pipe.joint_state(Q0, t)
+    pipe.submit(TwistCommand(twist), t)
+    assert pipe.step(t).status != Status.INVALID_INPUT

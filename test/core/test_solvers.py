@@ -152,6 +152,30 @@ def test_singularity_slowdown_stop_and_hysteresis():
     assert back.singularity != rr.Singularity.HALT and np.linalg.norm(back.q_dot) > 0
 
 
+@pytest.mark.parametrize('compiled', [False, True])
+@pytest.mark.parametrize('speed', [0.1, 1.0, 10.0, 1e3, 1e5])
+def test_a_fast_command_toward_a_singularity_stays_halted(compiled, speed):
+    """The UR5e at cond(J) = 201 (above the stop threshold, 100) near its wrist singularity,
+    commanded straight at it: halted at every speed. The look-ahead's probe moves no joint by
+    more than MAX_PROBE_DISPLACEMENT, so a fast command cannot put the probe past the
+    singularity, where cond(J) is lower again, and read as moving away (it did from 10 rad/s
+    on, in the fast step and in reference_step alike); the same command away is released."""
+    chain = robots.load('ur5e')
+    cfg = rr.ControllerConfig(
+        solver=SolverConfig(solver='adaptive_dls'), compiled_kernels=compiled
+    )
+    q = np.array([0.3, -1.2, 1.4, -0.6, 0.02, 0.1])
+    toward = rr.ResolvedRateController(chain, cfg).jacobian(q) @ -np.eye(6)[4]
+    toward *= speed / np.abs(toward).max()
+    for step in ('step', 'reference_step'):
+        ctl = rr.ResolvedRateController(chain, cfg)
+        go = getattr(ctl, step)
+        assert go(q, toward, 0.01).singularity == rr.Singularity.HALT, step
+        assert go(q, toward, 0.01).singularity == rr.Singularity.HALT, step
+        away = go(q, -toward, 0.01)
+        assert away.singularity == rr.Singularity.CLEAR and away.scale == 1.0, step
+
+
 def test_absurd_but_finite_twist_gives_zero_not_an_exception(panda):
     ctl = rr.ResolvedRateController(panda)
     out = ctl.step(Q0, np.array([1e308, 0, 0, 0, 0, -1e308]), 0.01)

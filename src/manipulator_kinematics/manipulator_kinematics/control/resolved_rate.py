@@ -5,8 +5,10 @@ One :meth:`ResolvedRateController.step` does, in order:
 2. q_dot = J_W^# v + gain * N_W z (solvers.solve; weighting none / joint / inertia M(q));
 3. singularity: slow down linearly as the condition number rises from
    ``singularity_slowdown_threshold`` to ``singularity_stop_threshold`` and stop there, unless the
-   motion lowers the condition number; once stopped it stays stopped until the condition number
-   falls below singularity_stop_threshold * (1 - singularity_hysteresis).
+   motion lowers the condition number (the look-ahead: cond(J) at q + q_dot h, h the period,
+   shortened so that no variable moves by more than MAX_PROBE_DISPLACEMENT); once stopped it
+   stays stopped until the condition number falls below singularity_stop_threshold *
+   (1 - singularity_hysteresis).
 
 In the default configuration (no weighting, null-space motion or task mask) step 2 skips the
 SVD while a certificate proves that cond(J) stays below the singularity thresholds (so step 3
@@ -61,8 +63,12 @@ SINGULAR_VALUE_FLOOR = 1e-12
 # it (the rounding of a condition number is a few 1e-16 of it: the controller's own steps, which
 # slow down to 0 there, never reach the threshold and its halt)
 SINGULARITY_STOP_MARGIN = 1e-9
-# the singularity look-ahead probes q + q_dot * max(dt, this) (s)
+# the singularity look-ahead probes q + q_dot * h, h = max(dt, this) (s), ...
 MIN_PROBE_STEP = 1e-3
+# ... shortened so that no variable moves by more than this (rad or m): the probe is a small
+# step along the command, which tells whether it lowers cond(J) where the arm is, and a fast
+# command toward a singularity cannot leap the probe past it (to a lower cond on the far side)
+MAX_PROBE_DISPLACEMENT = 1e-3
 # ... and counts the command as moving away when cond(J) there is below this period's by more
 # than this fraction of it: a command that does not move the arm (a zero twist: the probe is
 # q) gives two condition numbers that differ by rounding alone, which must not release a halt
@@ -83,6 +89,24 @@ class Singularity(Enum):
     CLEAR = 'clear'  # full speed
     DECELERATE = 'decelerate'  # slowing down as the condition number rises
     HALT = 'halt'  # stopped (released by a motion away or a lower condition number)
+
+
+def probe_step(dt: float, peak_speed: float) -> float:
+    """The look-ahead's step h: max(dt, MIN_PROBE_STEP), shortened to MAX_PROBE_DISPLACEMENT /
+    peak_speed where the fastest variable would move farther (kernels.loops.plain_solve, the
+    same operations).
+
+    Args:
+        dt: the control period (s).
+        peak_speed: max |q_dot_i| (rad/s or m/s).
+
+    Returns:
+        h (s).
+    """
+    h = dt if dt > MIN_PROBE_STEP else MIN_PROBE_STEP
+    if peak_speed * h > MAX_PROBE_DISPLACEMENT:
+        h = MAX_PROBE_DISPLACEMENT / peak_speed
+    return h
 
 
 # kernels.loops.singularity_scale's states
@@ -278,6 +302,7 @@ class ResolvedRateController:
         p[loops.PLAIN_STOP], p[loops.PLAIN_RELEASE] = self._stop, self._release
         p[loops.PLAIN_ZERO_SPEED], p[loops.PLAIN_STOP_BAND] = self._zero_speed, self._stop_band
         p[loops.PLAIN_LOOK_AHEAD_MARGIN] = LOOK_AHEAD_MARGIN
+        p[loops.PLAIN_MAX_PROBE] = MAX_PROBE_DISPLACEMENT
         self._probe = np.empty(chain.dof)
 
     def reset(self) -> None:
@@ -534,7 +559,7 @@ class ResolvedRateController:
             return StepResult(np.zeros(dof), Singularity.CLEAR, cond, 0.0, False)
         moving_away = False
         if cond > self._slowdown or self._halted:
-            h = max(dt, MIN_PROBE_STEP)
+            h = probe_step(dt, max(map(abs, qdl)))
             probe = [a + b * h for a, b in zip(q.tolist(), qdl)]
             if all(map(math.isfinite, probe)):
                 if jacobian_into is not None:
@@ -644,7 +669,7 @@ class ResolvedRateController:
         # (the look-ahead costs a Jacobian and an SVD: only near a singularity does it matter)
         moving_away = False
         if cond > cfg.singularity_slowdown_threshold or self._halted:
-            q_probe = q + q_dot * max(dt, MIN_PROBE_STEP)
+            q_probe = q + q_dot * probe_step(dt, float(np.abs(q_dot).max(initial=0.0)))
             moving_away = bool(np.all(np.isfinite(q_probe))) and self._condition(
                 q_probe
             ) < cond * (1.0 - LOOK_AHEAD_MARGIN)

@@ -53,6 +53,10 @@ COMPILED = (
 UPPER, LOWER, FAR, ACCELERATION, BAND, BAND_TOL, MAX_VELOCITY, FAR_JERK, JERK = range(9)
 # limit_ramp's per-joint flags
 STOPPED, BOUNDED, CLIPPED = 1, 2, 4
+# with halt_all, a joint stopped at a position limit stops every joint only when it was
+# commanded toward the limit faster than this (rad/s or m/s): a command that is zero but for the
+# solver's rounding (1e-16) stops that joint alone (servo/limiter.py, HALT_ALL_SPEED)
+HALT_ALL_SPEED = 1e-12
 # spectral_solve: power-iteration steps for sigma_max^2, the factor on their Rayleigh quotient
 # that must bound sigma_max^2 (else the SVD is taken), and the relative margin on sigma_min^2
 SPECTRAL_ITERATIONS = 16
@@ -92,8 +96,9 @@ JACOBI_SWEEPS = 30
     PLAIN_ZERO_SPEED,
     PLAIN_STOP_BAND,
     PLAIN_LOOK_AHEAD_MARGIN,
+    PLAIN_MAX_PROBE,
     PLAIN_PARAMETERS,  # (their count)
-) = range(18)
+) = range(19)
 # the singularity stage's states (singularity_scale)
 SINGULARITY_CLEAR, SINGULARITY_DECELERATE, SINGULARITY_HALT = range(3)
 # velocity_qp's results, and box_qp's per-joint bound states
@@ -277,8 +282,8 @@ def stop_and_scale(
     """The first pass of the limiter's step (CommandLimiter._stop_and_scale), shared by
     :func:`limit_ramp` and :func:`ruckig_target`: ``target`` (all zero on entry) becomes
     ``wanted`` where it is finite and of the table's length; a joint at a position limit moving
-    toward it stops (every joint with ``halt_all``); one factor scales the vector into the
-    velocity limits.
+    toward it stops (every joint with ``halt_all``, where one was commanded toward it faster
+    than HALT_ALL_SPEED); one factor scales the vector into the velocity limits.
 
     Args:
         wanted: the wanted joint velocity.
@@ -298,6 +303,7 @@ def stop_and_scale(
         target[:] = wanted
     known = _finite_of_length_c(q, n)
     stopped = 0
+    halting = False
     peak = 0.0
     for i in range(n):
         flags[i] = 0
@@ -305,13 +311,14 @@ def stop_and_scale(
         if known and ((t > 0.0 and q[i] >= upper[i]) or (t < 0.0 and q[i] <= lower[i])):
             flags[i] = STOPPED
             stopped += 1
+            halting = halting or t > HALT_ALL_SPEED or t < -HALT_ALL_SPEED
             target[i] = 0.0
         elif t:
             v = vmax[i]
             ratio = ((t if t > 0.0 else -t) / v) if v > 0.0 else math.inf
             if ratio > peak:
                 peak = ratio
-    if stopped and halt_all:
+    if halting and halt_all:
         target[:] = 0.0
         peak = 0.0
     scale = 1.0
@@ -906,7 +913,8 @@ def plain_solve(
         q: the n positions J was evaluated at.
         parameters: the controller's constants, indexed by the PLAIN_* rows.
         halted: the singularity stage holds a halt (no certificate then).
-        probe_step: h, the look-ahead's step (s).
+        probe_step: max(dt, MIN_PROBE_STEP), the look-ahead's step (s) before it is shortened
+            to PLAIN_MAX_PROBE / max |q_dot_i| where the fastest variable would move farther.
         q_dot: the n-vector solution (written).
         s: the min(6, n) singular values, descending (written unless PLAIN_CERTIFIED).
         probe: the n probe positions (written with PLAIN_LOOK_AHEAD).
@@ -952,9 +960,19 @@ def plain_solve(
         return PLAIN_INVALID, cond
     if not (cond > parameters[PLAIN_SLOWDOWN] or halted):
         return PLAIN_SOLVED, cond
+    # (control.resolved_rate.probe_step: h shortened so that no variable moves farther than
+    # the maximum displacement)
+    peak = 0.0
+    for i in range(n):
+        x = abs(q_dot[i])
+        if x > peak:
+            peak = x
+    h = probe_step
+    if peak * h > parameters[PLAIN_MAX_PROBE]:
+        h = parameters[PLAIN_MAX_PROBE] / peak
     still = True
     for i in range(n):
-        x = q[i] + q_dot[i] * probe_step
+        x = q[i] + q_dot[i] * h
         if not math.isfinite(x):
             return PLAIN_NOT_AWAY, cond
         probe[i] = x
@@ -1816,6 +1834,7 @@ def compiled() -> Optional[CompiledLoops]:
     parameters[PLAIN_NO_OVERFLOW], parameters[PLAIN_CERTIFIABLE] = 1e150, 1.0
     parameters[PLAIN_CERT_CAP], parameters[PLAIN_SLOWDOWN] = 30.0, 30.0
     parameters[PLAIN_STOP], parameters[PLAIN_STOP_BAND] = 40.0, 10.0
+    parameters[PLAIN_MAX_PROBE] = 1e-3
     z3, s2, flags3 = np.zeros(3), np.zeros(2), np.zeros(3, dtype=np.int8)
     loops.plain_solve(J, np.ones(2), z3, parameters, False, 0.01, np.zeros(3), s2, np.zeros(3))
     table3 = np.ones((9, 3))

@@ -9,7 +9,7 @@ velocity (or None: stop) and the measured positions q and returns the command fo
 1. velocity: the whole vector scaled by one factor into the velocity box (the direction kept);
 2. position: each joint clipped into the position box (the others go on); with
    ``halt_all_on_limit`` a joint at or inside ``position_margin`` of a limit and moving toward
-   it stops every joint;
+   it (faster than HALT_ALL_SPEED: not by the solver's rounding) stops every joint;
 3. acceleration (``smoothing: acceleration``): the change ``q_dot_wanted - q_dot_prev`` is
    scaled by one factor ``s`` in [0, 1], so ``q_dot = q_dot_prev + s (q_dot_wanted -
    q_dot_prev)`` stays on the segment between the two: from rest and to a stop the direction of
@@ -59,6 +59,10 @@ SMOOTHING = ('none', 'acceleration', 'ruckig')
 # of it at 10 rad/s) keeps Ruckig's acceleration as the state; a larger trim makes the state the
 # period's mean acceleration, (command - previous) / dt
 RUCKIG_TRIM_ROUNDING = 1e-12
+# with halt_all_on_limit, a joint stopped at a position limit stops every joint only when it was
+# commanded toward the limit faster than this (rad/s or m/s): a command that is zero but for the
+# solver's rounding (1e-16) stops that joint alone (kernels.loops.HALT_ALL_SPEED)
+HALT_ALL_SPEED = loops.HALT_ALL_SPEED
 
 
 @dataclass(slots=True)
@@ -106,8 +110,8 @@ class CommandLimiter:
         dt: the control period (s).
         smoothing: 'none', 'acceleration' or 'ruckig' (see the module docstring).
         position_margin: distance kept from each position limit (rad or m).
-        halt_all_on_limit: a joint at a position limit (within the margin, moving toward it)
-            stops every joint, not only itself.
+        halt_all_on_limit: a joint at a position limit (within the margin, moving toward it
+            faster than HALT_ALL_SPEED) stops every joint, not only itself.
         compiled: step runs kernels.loops compiled by numba (when installed): without Ruckig
             limit_ramp, with it ruckig_target and ruckig_box around Ruckig's update; the same
             bits as the Python path.
@@ -501,11 +505,13 @@ class CommandLimiter:
 
     def _stop_and_scale(self, target: list, qf: list, known: bool) -> tuple:
         """The first pass of step: a joint at a position limit moving toward it stops (all of
-        them with halt_all_on_limit; PositionLimit.at_limit), then the velocity factor
+        them with halt_all_on_limit where one moves faster than HALT_ALL_SPEED;
+        PositionLimit.at_limit), then the velocity factor
         (scale_into on the box -vmax..vmax). Returns (target, stopped joints, factor)."""
         n = self._n
         vmax = self._vmax_l
         stopped: list = []
+        halting = False
         peak = 0.0
         if known:
             upper, lower = self.position.upper, self.position.lower
@@ -513,13 +519,14 @@ class CommandLimiter:
                 t = target[i]
                 if (t > 0.0 and qf[i] >= upper[i]) or (t < 0.0 and qf[i] <= lower[i]):
                     stopped.append(i)
+                    halting = halting or t > HALT_ALL_SPEED or t < -HALT_ALL_SPEED
                     target[i] = 0.0
                 elif t:
                     v = vmax[i]
                     ratio = (t if t > 0.0 else -t) / v if v > 0.0 else math.inf
                     if ratio > peak:
                         peak = ratio
-            if stopped and self.halt_all_on_limit:
+            if halting and self.halt_all_on_limit:
                 target = [0.0] * n
                 peak = 0.0
         else:
@@ -663,7 +670,7 @@ class CommandLimiter:
         # the velocity limits scale the rest
         stopped = self.position.at_limit(qf, target)
         if stopped:
-            if self.halt_all_on_limit:
+            if self.halt_all_on_limit and any(abs(target[i]) > HALT_ALL_SPEED for i in stopped):
                 target = [0.0] * n
             else:
                 for i in stopped:

@@ -110,6 +110,7 @@ class CommandPolicy:
         self._tip_pose = tip_pose
         self.q: Optional[np.ndarray] = None
         self._q_time = 0  # receipt time (ns) of q
+        self._q_invalid: Optional[str] = None  # why q cannot be used (a stop until a valid one)
         # (kind, payload, receipt ns, stamp ns or None)
         self._command: Optional[Tuple[DecisionKind, Any, int, Optional[int]]] = None
         self._invalid: Optional[str] = None
@@ -120,14 +121,25 @@ class CommandPolicy:
 
     # ---------------------------------------------------------------- inputs (store only)
     def joint_state(self, q: ArrayLike, now_ns: int) -> None:
-        """The latest joint positions (chain variable order).
+        """The latest joint positions (chain variable order). Positions of another length or
+        not finite make every period a stop (INVALID_INPUT, naming them) until valid ones
+        arrive.
 
         Args:
             q: the measured variable positions (rad or m).
             now_ns: the node's clock at receipt (ns).
         """
-        self.q = np.asarray(q, dtype=float)
+        q = self.q = np.asarray(q, dtype=float)
         self._q_time = now_ns
+        self._q_invalid = None
+        # (the sum of finite floats is finite unless it overflows: then the slow check)
+        if q.shape != (self.chain.dof,) or not math.isfinite(sum(q.tolist())):
+            if q.shape != (self.chain.dof,):
+                self._q_invalid = (
+                    f'joint state of shape {q.shape}: the chain has {self.chain.dof} variables'
+                )
+            elif not np.isfinite(q).all():
+                self._q_invalid = f'joint state has a non-finite position {q.tolist()}'
 
     def pause(self, paused: bool) -> None:
         """True: stop and stay stopped whatever arrives; False: resume.
@@ -246,7 +258,8 @@ class CommandPolicy:
         T_frame[:3, 3] = position
         self.target = None
         self._accept((DecisionKind.POSE, (frame, T_frame)), now_ns, None)
-        if self.q is not None:  # resolved at arrival (also while paused), at the latest q
+        if self.q is not None and self._q_invalid is None:  # resolved at arrival (also while
+            # paused), at the latest q
             try:
                 self.target = self.frame_pose(frame, self.q) @ T_frame
             except FrameError as e:
@@ -355,6 +368,8 @@ class CommandPolicy:
             return Decision(DecisionKind.STOP, Status.COMMAND_TIMEOUT, 'no joint state yet')
         if (now_ns - self._q_time) * 1e-9 > s.joint_state_timeout:
             return Decision(DecisionKind.STOP, Status.COMMAND_TIMEOUT, 'joint states are stale')
+        if self._q_invalid is not None:
+            return Decision(DecisionKind.STOP, Status.INVALID_INPUT, self._q_invalid)
         if self.paused:
             return Decision(DecisionKind.STOP, Status.PAUSED, 'paused (~/pause)')
         if self._invalid:
