@@ -647,6 +647,8 @@ def test_a_zero_twist_never_releases_a_singularity_halt(compiled):
         ('pinv', 'acceleration', 0.0, False),
         ('dls', 'ruckig', 0.0, False),
         ('adaptive_dls', 'ruckig', 0.05, True),
+        ('qp', 'acceleration', 0.05, True),
+        ('qp', 'ruckig', 0.0, False),
     ],
 )
 def test_fused_twist_period_is_the_controller_then_the_limiter(
@@ -655,7 +657,8 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(
     """The pipeline's twist period in one or two compiled calls (kernels.loops.twist_period and
     look_ahead_period) against the same pipeline running the controller's and the limiter's
     compiled steps one after the other (with Ruckig: its update and the box after it in
-    Python between them): the same commands bit for bit, statuses, texts, singularity halts
+    Python between them; solver qp: kernels.loops.qp_period_limited against the QP in the box
+    and then the limiter's step): the same commands bit for bit, statuses, texts, singularity halts
     and limiter states (Ruckig's acceleration too), period by period, along a motion that
     passes the wrist singularity (slowdown, halt, release), reaches the position limits and
     jumps between random configurations (certified, SVD and look-ahead periods all taken)."""
@@ -684,13 +687,19 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(
     )
     limits = limits_from(chain, values)
     fused, apart = (MotionPipeline(chain, settings, limits, DT) for _ in range(2))
-    assert fused._twist_loops is not None
-    apart._twist_loops = None  # the calls one after the other
+    if solver == 'qp':  # (solver qp: the QP in the box, then the limiter, in one call)
+        assert fused._qp_kernels is not None
+        apart._qp_period = lambda *args: None  # the QP in the box, then limiter.step
+    else:
+        assert fused._twist_loops is not None
+        apart._twist_loops = None  # the calls one after the other
     rng = np.random.default_rng(11)
     lo, hi = chain.lower_limits, chain.upper_limits
     q = 0.5 * (lo + hi)
     wrist = 4 if robot == 'ur5e' else 5  # the joint whose zero aligns the wrist axes
     seen = {'certified': 0, 'halt': 0, 'decelerate': 0, 'limit': 0}
+    if solver == 'qp':  # (no certificate and no singularity stage: adaptive damping instead)
+        seen = {'limit': 0, 'ok': 0}
     for k in range(1, 1201):
         now = k * 10_000_000
         if k % 200 == 1:  # toward the wrist singularity, in joint space through the twist
@@ -716,9 +725,15 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(
         if smoothing == 'ruckig':
             assert fused.limiter._ruckig.acceleration == apart.limiter._ruckig.acceleration, k
             assert fused.limiter.jerk.acceleration == apart.limiter.jerk.acceleration, k
-        seen['certified'] += fused.controller.certified_steps > certified
-        seen['halt'] += a.status.name == 'HALT_SINGULARITY'
-        seen['decelerate'] += a.status.name == 'DECELERATE_SINGULARITY'
-        seen['limit'] += a.status.name == 'JOINT_LIMIT'
+        for key, name in (
+            ('halt', 'HALT_SINGULARITY'),
+            ('decelerate', 'DECELERATE_SINGULARITY'),
+            ('limit', 'JOINT_LIMIT'),
+            ('ok', 'OK'),
+        ):
+            if key in seen:
+                seen[key] += a.status.name == name
+        if 'certified' in seen:
+            seen['certified'] += fused.controller.certified_steps > certified
         q = np.clip(q + a.q_dot * DT, lo, hi)
     assert all(n > 5 for n in seen.values()), seen

@@ -21,6 +21,8 @@ from ..collision.distance import CollisionChecker
 from ..control.nullspace import objective_velocity
 from ..control.pose_tracking import pose_error, tracking_twist
 from ..control.qp_velocity import (
+    _NO_VELOCITY,
+    _NO_WEIGHT,
     HAVE_DAQP,
     NO_DAQP,
     OPTIMAL,
@@ -509,6 +511,10 @@ class MotionPipeline:
         names = self.chain.variable_names
         if self._qp_kernels is not None:  # the box and the QP in one compiled call
             box = self.limiter.compiled_box(q)
+            if box is not None and self.collision is None:  # and the limiter in it too
+                fused = self._qp_period(J, v, W, z, secondary, box, q, base)
+                if fused is not None:
+                    return fused
             fast = None
             if box is not None:
                 fast = solve_velocity_qp_in_box_compiled(
@@ -524,16 +530,9 @@ class MotionPipeline:
                 )
             if fast is not None:  # (its q_dot is finite: it answers None otherwise)
                 q_dot, state, iterations, active = fast
-
-                def fast_text() -> str:  # (as text below, for OPTIMAL)
-                    t = f'qp {OPTIMAL} in {iterations} iterations'
-                    if active:
-                        bound = np.flatnonzero(state != loops.QP_FREE)
-                        t += f"; bounds active: {', '.join(names[i] for i in bound)}"
-                    return t if base is None else f'{base}; {t}'
-
+                status = Status.JOINT_LIMIT if active else Status.OK
                 return self._limited(
-                    q_dot, q, Status.JOINT_LIMIT if active else Status.OK, fast_text
+                    q_dot, q, status, self._qp_text(state, iterations, active, base)
                 )
         lower, upper = self.limiter.bounds(q)
         terms: dict[str, Any] = dict(
@@ -560,6 +559,82 @@ class MotionPipeline:
             return t if base is None else f'{base}; {t}'
 
         return self._limited(res.q_dot, q, status, text)
+
+    def _qp_text(
+        self, state: np.ndarray, iterations: int, active: int, base: Optional[str]
+    ) -> Callable[[], str]:
+        """The /diagnostics text of a compiled QP's period (as _qp_step's for OPTIMAL)."""
+        names = self.chain.variable_names
+
+        def text() -> str:  # (the names only when /diagnostics goes out)
+            t = f'qp {OPTIMAL} in {iterations} iterations'
+            if active:
+                bound = np.flatnonzero(state != loops.QP_FREE)
+                t += f"; bounds active: {', '.join(names[i] for i in bound)}"
+            return t if base is None else f'{base}; {t}'
+
+        return text
+
+    def _qp_period(
+        self,
+        J: np.ndarray,
+        v: np.ndarray,
+        W: Optional[np.ndarray],
+        z: Optional[np.ndarray],
+        secondary: float,
+        box: tuple,
+        q: np.ndarray,
+        base: Optional[str],
+    ) -> Optional[MotionOutput]:
+        """_qp_step's period in one compiled call, the limiter's step in it
+        (kernels.loops.qp_period_limited; with Ruckig its update and box after it): the same
+        bits as the QP in the box and then CommandLimiter.step. None where the compiled QP
+        cannot answer (solve_velocity_qp takes the period then)."""
+        lim, made, c = self.limiter, self._qp_kernels, self.settings.control
+        assert lim is not None and made is not None
+        n = self.chain.dof
+        q_dot, state = np.empty(n), np.empty(n, dtype=np.int8)
+        ruckig = lim._ruckig is not None
+        if not ruckig and lim._loop is None:  # (a limiter without its compiled step)
+            return None
+        out = lim._target if ruckig else np.empty(n)
+        try:  # (one signature: another dtype, rank or layout is a TypeError)
+            result, iterations, active, a, b, held_count = made.qp_period_limited(
+                J,
+                v,
+                _NO_WEIGHT if W is None else W,
+                0.0,
+                c.singularity_epsilon,
+                c.lambda_max,
+                secondary,
+                _NO_VELOCITY if z is None else z,
+                *box,
+                q_dot,
+                state,
+                lim.halt_all_on_limit,
+                ruckig,
+                out,
+                lim._flags,
+            )
+        except TypeError:
+            return None
+        if result != loops.QP_SOLVED:
+            return None
+        if ruckig:  # a, b are ruckig_target's: q known, velocity factor
+            limited = lim._ruckig_rest(box[0], bool(a), b, held_count)
+            out, held, scale, ramped = (
+                limited.q_dot,
+                limited.position_limited,
+                limited.velocity_scale,
+                limited.acceleration_limited,
+            )
+        else:  # limit_ramp's: ramped, velocity factor
+            ramped, scale, held = bool(a), b, lim._held(held_count)
+            lim._prev_array = out.copy()  # (the caller owns out)
+            lim._prev = lim._prev_source = out.tolist()
+        status = Status.JOINT_LIMIT if active else Status.OK
+        text = self._qp_text(state, iterations, active, base)
+        return self._output(out, held, scale, ramped, q, status, text)
 
     def _limited(
         self,
