@@ -657,11 +657,12 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(
     """The pipeline's twist period in one or two compiled calls (kernels.loops.twist_period and
     look_ahead_period) against the same pipeline running the controller's and the limiter's
     compiled steps one after the other (with Ruckig: its update and the box after it in
-    Python between them; solver qp: kernels.loops.qp_period_limited against the QP in the box
-    and then the limiter's step): the same commands bit for bit, statuses, texts, singularity halts
-    and limiter states (Ruckig's acceleration too), period by period, along a motion that
-    passes the wrist singularity (slowdown, halt, release), reaches the position limits and
-    jumps between random configurations (certified, SVD and look-ahead periods all taken)."""
+    Python between them; solver qp: kernels.loops.qp_period with the limiter against the QP
+    in the box and then the limiter's step): the same commands bit for bit, statuses, texts,
+    singularity halts and limiter states (Ruckig's acceleration too), period by period, along
+    a motion that passes the wrist singularity (slowdown, halt, release), reaches the position
+    limits and jumps between random configurations (certified, SVD and look-ahead periods all
+    taken)."""
     from manipulator_kinematics.servo.commands import TwistCommand
     from manipulator_kinematics.servo.joint_limits import limits_from
     from manipulator_kinematics.servo.pipeline import MotionPipeline

@@ -323,6 +323,7 @@ def solve_velocity_qp(
 
 _NO_WEIGHT = np.empty((0, 0))
 _NO_VELOCITY = np.empty(0)
+_NO_FLAGS = np.empty(0, dtype=np.int8)
 
 
 def solve_velocity_qp_compiled(
@@ -402,7 +403,8 @@ def solve_velocity_qp_in_box_compiled(
     lambda_max: float = 0.0,
 ) -> Optional[tuple[NDArray[np.float64], NDArray[np.int8], int, int]]:
     """:func:`solve_velocity_qp_compiled` with the limiter's box computed in the same call
-    (kernels.loops.qp_period: qp_box, then velocity_qp; the same bits as the two calls).
+    (kernels.loops.qp_period without its limiter's step: qp_box, then velocity_qp; the same
+    bits as the two calls).
 
     Args:
         kernels: the compiled loops (kernels.loops.compiled()).
@@ -425,7 +427,7 @@ def solve_velocity_qp_in_box_compiled(
     q_dot = np.empty(n)
     state = np.empty(n, dtype=np.int8)
     try:  # (the kernel has one signature: another dtype, rank or layout is a TypeError)
-        solved, iterations, active = kernels.qp_period(
+        solved, iterations, active, _, _, _ = kernels.qp_period(
             J,
             v,
             _NO_WEIGHT if weight is None else weight,
@@ -437,6 +439,11 @@ def solve_velocity_qp_in_box_compiled(
             *box,
             q_dot,
             state,
+            False,  # (the limiter: its caller's)
+            False,
+            False,
+            _NO_VELOCITY,
+            _NO_FLAGS,
         )
     except TypeError:
         return None

@@ -21,8 +21,8 @@ Each function here is the twin of a Python method that stays the reference and t
   :func:`singular_values`);
 * :func:`collision_scale` — the collision stage's prediction between distance checks;
 * :func:`qp_box` — ``CommandLimiter.bounds`` (the box of ``solver: qp``): the same bits;
-  :func:`qp_period` — the box and :func:`velocity_qp` in one call, the period of ``solver: qp``,
-  and :func:`qp_period_limited` with the limiter after it;
+  :func:`qp_period` — the box, :func:`velocity_qp` and the limiter's step in one call, the
+  period of ``solver: qp``;
 * :func:`velocity_qp` — ``solve_velocity_qp`` (control/qp_velocity.py) without DAQP: the same
   QP solved by :func:`box_qp`, a primal active-set method for bounds, the same unique minimiser
   up to rounding (DAQP stays the reference and the fallback).
@@ -1486,9 +1486,18 @@ def qp_period(
     acceleration: np.ndarray,
     q_dot: np.ndarray,
     state: np.ndarray,
+    limit: bool,
+    halt_all: bool,
+    ruckig: bool,
+    out: np.ndarray,
+    flags: np.ndarray,
 ) -> tuple:
-    """The period of ``solver: qp`` in one call: the limiter's box (:func:`qp_box`) and the QP
-    within it (:func:`velocity_qp`), as the two calls one after the other (the same bits).
+    """The period of ``solver: qp`` in one call: the limiter's box (:func:`qp_box`), the QP
+    within it (:func:`velocity_qp`) and, with ``limit``, the limiter's step on its q_dot
+    (:func:`limit_ramp`; with ``ruckig`` :func:`ruckig_target`, which the caller follows with
+    Ruckig's update and :func:`ruckig_box`; without ``limit``, where something runs between the
+    QP and the limiter, the caller steps the limiter itself), as the calls one after the other
+    (the same bits).
 
     Args:
         J: (m, n) task Jacobian.
@@ -1506,10 +1515,16 @@ def qp_period(
         acceleration: with Ruckig, the last command's acceleration; empty without.
         q_dot: the n-vector solution (written).
         state: the n bound states (written: QP_FREE, QP_AT_LOWER, QP_AT_UPPER, QP_FIXED).
+        limit: step the limiter too.
+        halt_all, out, flags: limit_ramp's (``out`` the command; with ``ruckig``
+            ruckig_target's target); read only with ``limit``.
+        ruckig: the limiter smooths with Ruckig.
 
     Returns:
-        (result, iterations, active): velocity_qp's result and iterations, and how many
-        bounds are not QP_FREE.
+        (result, iterations, active, a, b, c): velocity_qp's result and iterations, how many
+        bounds are not QP_FREE, then, with ``limit`` where the result is QP_SOLVED,
+        limit_ramp's (ramped, velocity factor, held count) or with ``ruckig`` ruckig_target's
+        (q known, velocity factor, held count); else (0, 1, 0).
     """
     n = table.shape[1]
     lower = np.empty(n)
@@ -1519,57 +1534,12 @@ def qp_period(
         J, v, weight, damping, epsilon, lambda_max, mu, z, lower, upper, q_dot, state
     )
     active = 0
-    if result == QP_SOLVED:
-        for i in range(n):
-            if state[i] != QP_FREE:
-                active += 1
-    return result, iterations, active
-
-
-def qp_period_limited(
-    J: np.ndarray,
-    v: np.ndarray,
-    weight: np.ndarray,
-    damping: float,
-    epsilon: float,
-    lambda_max: float,
-    mu: float,
-    z: np.ndarray,
-    q: np.ndarray,
-    table: np.ndarray,
-    prev: np.ndarray,
-    dt: float,
-    acceleration: np.ndarray,
-    q_dot: np.ndarray,
-    state: np.ndarray,
-    halt_all: bool,
-    ruckig: bool,
-    out: np.ndarray,
-    flags: np.ndarray,
-) -> tuple:
-    """:func:`qp_period` and then, where the QP is solved, the limiter on its q_dot
-    (:func:`limit_ramp`; with ``ruckig`` :func:`ruckig_target`, which the caller follows with
-    Ruckig's update and :func:`ruckig_box`): the period of ``solver: qp`` when nothing runs
-    between the QP and the limiter (no collision stage), the same bits as the calls one after
-    the other.
-
-    Args:
-        J, v, weight, damping, epsilon, lambda_max, mu, z, q, table, prev, dt, acceleration,
-            q_dot, state: qp_period's.
-        halt_all, out, flags: limit_ramp's (``out`` the command; with ``ruckig``
-            ruckig_target's target).
-        ruckig: the limiter smooths with Ruckig.
-
-    Returns:
-        (result, iterations, active, a, b, c): qp_period's, then, where the result is
-        QP_SOLVED, limit_ramp's (ramped, velocity factor, held count) or with ``ruckig``
-        ruckig_target's (q known, velocity factor, held count); else (0, 1, 0).
-    """
-    result, iterations, active = _qp_period_c(
-        J, v, weight, damping, epsilon, lambda_max, mu, z, q, table, prev, dt, acceleration,
-        q_dot, state,
-    )  # fmt: skip
     if result != QP_SOLVED:
+        return result, iterations, active, 0, 1.0, 0
+    for i in range(n):
+        if state[i] != QP_FREE:
+            active += 1
+    if not limit:
         return result, iterations, active, 0, 1.0, 0
     if ruckig:
         a, b, c = _ruckig_target_c(q_dot, q, table, dt, halt_all, out, flags)
@@ -1727,7 +1697,7 @@ _finite_of_length_c = finite_of_length
 _gradient_entry_c = _gradient_entry
 _one_sided_jacobi_c, _column_norms_descending_c = _one_sided_jacobi, _column_norms_descending
 _spectral_solve_c, _svd_solve_c = spectral_solve, svd_solve
-_qp_box_c, _velocity_qp_c, _qp_period_c = qp_box, velocity_qp, qp_period
+_qp_box_c, _velocity_qp_c = qp_box, velocity_qp
 _plain_solve_c, _singular_values_c, _limit_ramp_c = plain_solve, singular_values, limit_ramp
 singularity_scale_c, _scaled_and_limited_c = singularity_scale, _scaled_and_limited
 _ruckig_target_c = ruckig_target
@@ -1749,7 +1719,6 @@ class CompiledLoops(NamedTuple):
     qp_box: Callable[..., None]
     velocity_qp: Callable[..., tuple]
     qp_period: Callable[..., tuple]
-    qp_period_limited: Callable[..., tuple]
 
 
 _COMPILED: Optional[CompiledLoops] = None
@@ -1781,7 +1750,7 @@ def compiled() -> Optional[CompiledLoops]:
     global _jerk_stop_speed_c, _stop_and_scale_c, _clip_to_c
     global _nan_max, _nan_min, _fmin, _cholesky_lower, _shifted_is_definite, _box_qp_c, _gram_c
     global _finite_of_length_c, _gradient_entry_c, _one_sided_jacobi_c, _column_norms_descending_c
-    global _spectral_solve_c, _svd_solve_c, _qp_box_c, _velocity_qp_c, _qp_period_c
+    global _spectral_solve_c, _svd_solve_c, _qp_box_c, _velocity_qp_c
     global _plain_solve_c, _singular_values_c, _limit_ramp_c, singularity_scale_c
     global _scaled_and_limited_c, _ruckig_target_c
     if _COMPILED is not None or not COMPILED:
@@ -1833,7 +1802,9 @@ def compiled() -> Optional[CompiledLoops]:
     _qp_box_c = jit(qp_box)
     _velocity_qp_c = numba.njit(velocity_qp_signature, cache=True, nogil=True)(velocity_qp)
     # qp_period likewise
-    qp_period_signature = numba.types.UniTuple(numba.int64, 3)(
+    qp_period_signature = numba.types.Tuple(
+        (numba.int64, numba.int64, numba.int64, numba.int64, numba.float64, numba.int64)
+    )(
         matrix,
         vector,
         matrix,
@@ -1849,13 +1820,7 @@ def compiled() -> Optional[CompiledLoops]:
         vector,
         vector,
         numba.int8[::1],
-    )
-    _qp_period_c = numba.njit(qp_period_signature, cache=True, nogil=True)(qp_period)
-    # qp_period_limited likewise: qp_period's arguments, then the limiter's
-    qp_period_limited_signature = numba.types.Tuple(
-        (numba.int64, numba.int64, numba.int64, numba.int64, numba.float64, numba.int64)
-    )(
-        *qp_period_signature.args,
+        numba.boolean,
         numba.boolean,
         numba.boolean,
         vector,
@@ -1874,8 +1839,7 @@ def compiled() -> Optional[CompiledLoops]:
         jit(collision_scale),
         _qp_box_c,
         _velocity_qp_c,
-        _qp_period_c,
-        numba.njit(qp_period_limited_signature, cache=True, nogil=True)(qp_period_limited),
+        numba.njit(qp_period_signature, cache=True, nogil=True)(qp_period),
     )
     n = 2
     loops.limit_ramp(
@@ -1932,27 +1896,10 @@ def compiled() -> Optional[CompiledLoops]:
         np.zeros(3),
         np.zeros(3, dtype=np.int8),
     )
-    loops.qp_period(
-        J,
-        np.ones(2),
-        np.eye(3),
-        0.0,
-        0.1,
-        0.1,
-        1e-6,
-        e,
-        np.zeros(3),
-        np.ones((9, 3)),
-        np.zeros(3),
-        0.01,
-        e,
-        np.zeros(3),
-        np.zeros(3, dtype=np.int8),
-    )
-    for ruckig in (False, True):
-        loops.qp_period_limited(
+    for limit, ruckig in ((False, False), (True, False), (True, True)):
+        loops.qp_period(
             J, np.ones(2), np.eye(3), 0.0, 0.1, 0.1, 1e-6, e, np.zeros(3), np.ones((9, 3)),
-            np.zeros(3), 0.01, e, np.zeros(3), np.zeros(3, dtype=np.int8), False, ruckig,
+            np.zeros(3), 0.01, e, np.zeros(3), np.zeros(3, dtype=np.int8), limit, False, ruckig,
             np.zeros(3), np.zeros(3, dtype=np.int8),
         )  # fmt: skip
     _COMPILED = loops

@@ -587,7 +587,8 @@ class MotionPipeline:
         base: Optional[str],
     ) -> Optional[MotionOutput]:
         """_qp_step's period in one compiled call, the limiter's step in it
-        (kernels.loops.qp_period_limited; with Ruckig its update and box after it): the same
+        (kernels.loops.qp_period with its limiter's step; with Ruckig its update and box after
+        it): the same
         bits as the QP in the box and then CommandLimiter.step. None where the compiled QP
         cannot answer (solve_velocity_qp takes the period then)."""
         lim, made, c = self.limiter, self._qp_kernels, self.settings.control
@@ -599,7 +600,7 @@ class MotionPipeline:
             return None
         out = lim._target if ruckig else np.empty(n)
         try:  # (one signature: another dtype, rank or layout is a TypeError)
-            result, iterations, active, a, b, held_count = made.qp_period_limited(
+            result, iterations, active, a, b, held_count = made.qp_period(
                 J,
                 v,
                 _NO_WEIGHT if W is None else W,
@@ -611,6 +612,7 @@ class MotionPipeline:
                 *box,
                 q_dot,
                 state,
+                True,
                 lim.halt_all_on_limit,
                 ruckig,
                 out,
