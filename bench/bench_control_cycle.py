@@ -418,6 +418,17 @@ def time_floor(chain, reference, qs, twists, solver='dls'):
     return rows
 
 
+def random_inputs(robots, samples, rng):
+    """(robot, chain, Pinocchio reference, random configurations, random twists) for each of the
+    comma-separated shipped ``robots``: the inputs of --floor and --stages."""
+    for robot in robots.split(','):
+        urdf = str(URDF / f'{robot}.urdf')
+        chain = mk.chain_from_urdf(urdf)
+        qs = configurations(chain, samples, rng)
+        twists = rng.normal(0.0, 0.05, (samples, 6))
+        yield robot, chain, PinocchioReference(chain, urdf), qs, twists
+
+
 def main():
     ap = argparse.ArgumentParser(
         description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
@@ -465,12 +476,7 @@ def main():
             'the Python around them p50 (µs) | naive p50 (µs) | whole / naive |'
         )
         print('|---|---|---|---|---|---|---|---|')
-        for robot in args.robots.split(','):
-            urdf = str(URDF / f'{robot}.urdf')
-            chain = mk.chain_from_urdf(urdf)
-            qs = configurations(chain, args.samples, rng)
-            twists = rng.normal(0.0, 0.05, (args.samples, 6))
-            reference = PinocchioReference(chain, urdf)
+        for robot, chain, reference, qs, twists in random_inputs(args.robots, args.samples, rng):
             time_floor(chain, reference, qs[:200], twists[:200])  # warm-up
             for name, share, whole, calls, rest, naive in time_floor(chain, reference, qs, twists):
                 print(
@@ -481,12 +487,7 @@ def main():
     if args.stages:
         print('| robot | stage | median (µs) |')
         print('|---|---|---|')
-        for robot in args.robots.split(','):
-            urdf = str(URDF / f'{robot}.urdf')
-            chain = mk.chain_from_urdf(urdf)
-            qs = configurations(chain, args.samples, rng)
-            twists = rng.normal(0.0, 0.05, (args.samples, 6))
-            reference = PinocchioReference(chain, urdf)
+        for robot, chain, reference, qs, twists in random_inputs(args.robots, args.samples, rng):
             time_stages(chain, reference, qs[:200], twists[:200])  # warm-up
             stages, share = time_stages(chain, reference, qs, twists)
             for name, t in stages:

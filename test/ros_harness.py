@@ -14,6 +14,20 @@ def urdf_path(robot):
     return str(ROBOTS / f'{robot}.urdf')
 
 
+def joint_limit_values(chain, acceleration, jerk=None):
+    """The ``joint_limits.*`` parameter values that give every variable of ``chain`` the
+    acceleration limit ``acceleration`` (and, unless None, the jerk limit ``jerk``), for
+    limits_from."""
+    values = {}
+    for j in chain.variable_names:
+        values[f'joint_limits.{j}.has_acceleration_limits'] = True
+        values[f'joint_limits.{j}.max_acceleration'] = acceleration
+        if jerk is not None:
+            values[f'joint_limits.{j}.has_jerk_limits'] = True
+            values[f'joint_limits.{j}.max_jerk'] = jerk
+    return values
+
+
 def sim_robot_command(urdf, q0, dt, *extra):
     """The command line of test/sim_robot.py (a simulated arm integrating the velocity commands)
     for ``urdf`` from ``q0`` with period ``dt``; ``extra``: more of its options."""

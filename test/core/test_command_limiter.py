@@ -8,7 +8,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
-from ros_harness import urdf_path
+from ros_harness import joint_limit_values, urdf_path
 
 import manipulator_kinematics as mk
 from manipulator_kinematics.control import resolved_rate as rr
@@ -355,12 +355,7 @@ def test_halt_all_ignores_a_rounding_speed_toward_a_limit(panda, smoothing, path
     it (a zero that the solver rounded, on either side of 0) stops that joint alone, and the
     others move as commanded; 1e-6 rad/s toward it stops them all. Python, compiled and
     reference_step alike (before, the sign of the rounding halted the arm or not)."""
-    values = {}
-    for j in panda.variable_names:
-        values[f'joint_limits.{j}.has_acceleration_limits'] = True
-        values[f'joint_limits.{j}.max_acceleration'] = 1e3
-        values[f'joint_limits.{j}.has_jerk_limits'] = True
-        values[f'joint_limits.{j}.max_jerk'] = 1e6
+    values = joint_limit_values(panda, 1e3, 1e6)
     limits = limits_from(panda, values)
     q = PANDA_Q0.copy()
     q[3] = panda.upper_limits[3]

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 import pytest
-from ros_harness import urdf_path
+from ros_harness import joint_limit_values, urdf_path
 
 import manipulator_kinematics as mk
 from manipulator_kinematics.control.resolved_rate import (
@@ -557,12 +557,7 @@ def test_read_only_and_strided_inputs_compile_nothing_in_a_period(solver, smooth
     from manipulator_kinematics.settings import build
 
     chain = mk.chain_from_urdf(urdf_path('panda'))
-    values = {}
-    for j in chain.variable_names:
-        values[f'joint_limits.{j}.has_acceleration_limits'] = True
-        values[f'joint_limits.{j}.max_acceleration'] = 5.0
-        values[f'joint_limits.{j}.has_jerk_limits'] = True
-        values[f'joint_limits.{j}.max_jerk'] = 200.0
+    values = joint_limit_values(chain, 5.0, 200.0)
     settings = build(
         MotionSettings, {'solver': solver, 'smoothing': smoothing, 'compiled_kernels': True}
     )
@@ -670,12 +665,7 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(
     from manipulator_kinematics.settings import build
 
     chain = mk.chain_from_urdf(urdf_path(robot))
-    values = {}
-    for j in chain.variable_names:
-        values[f'joint_limits.{j}.has_acceleration_limits'] = True
-        values[f'joint_limits.{j}.max_acceleration'] = 8.0
-        values[f'joint_limits.{j}.has_jerk_limits'] = True
-        values[f'joint_limits.{j}.max_jerk'] = 400.0
+    values = joint_limit_values(chain, 8.0, 400.0)
     settings = build(
         MotionSettings,
         {

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
+from ros_harness import joint_limit_values
 from scipy.optimize import lsq_linear
 
 import manipulator_kinematics as mk
@@ -538,12 +539,7 @@ def test_compiled_qp_in_the_box_is_the_box_then_the_qp(smoothing):
     chain = robots.load('panda')
     kin = ChainKernels(chain)
     kernels = loops.compiled()
-    values = {}
-    for j in chain.variable_names:
-        values[f'joint_limits.{j}.has_acceleration_limits'] = True
-        values[f'joint_limits.{j}.max_acceleration'] = 5.0
-        values[f'joint_limits.{j}.has_jerk_limits'] = True
-        values[f'joint_limits.{j}.max_jerk'] = 100.0
+    values = joint_limit_values(chain, 5.0, 100.0)
     limiter = CommandLimiter(limits_from(chain, values), 0.01, smoothing, compiled=True)
     rng = np.random.default_rng(3)
     lo, hi = chain.lower_limits, chain.upper_limits

@@ -12,7 +12,7 @@ import time
 from geometry_msgs.msg import PoseStamped, TwistStamped
 import numpy as np
 import pytest
-from ros_harness import sim_robot_command, urdf_path, wait_for_closed_loop
+from ros_harness import joint_limit_values, sim_robot_command, urdf_path, wait_for_closed_loop
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Int8
 from std_srvs.srv import SetBool
@@ -32,14 +32,7 @@ STARTUP = 60.0  # s: the longest wait for a node to start on a loaded 2-core mac
 
 
 def limit_params(chain, accel=ACCEL, jerk=None):
-    params = {}
-    for j in chain.variable_names:
-        params[f'joint_limits.{j}.has_acceleration_limits'] = True
-        params[f'joint_limits.{j}.max_acceleration'] = accel
-        if jerk is not None:
-            params[f'joint_limits.{j}.has_jerk_limits'] = True
-            params[f'joint_limits.{j}.max_jerk'] = jerk
-    return params
+    return joint_limit_values(chain, accel, jerk)
 
 
 class Arm:
