@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Compile ik_rate_node's control period ahead: the loops of manipulator_kinematics.kernels.loops
-and the numba-compiled Jacobian of each shipped robot, into numba's on-disk cache (make build
-runs it), so that the first node start after a build loads machine code instead of compiling it.
+and each shipped robot's numba-compiled Jacobian and twist period, into numba's on-disk cache
+(make build runs it), so that the first node start after a build loads machine code instead of
+compiling it.
 
     source scripts/ros_env.sh && python scripts/warm_kernels.py [--robots ur5e,panda,...]
 
@@ -31,12 +32,16 @@ def main() -> int:
         return 0
     done = []
     for name in args.robots.split(','):
-        if ChainKernels(robots.load(name)).compiled_jacobian() is None:
+        kernels = ChainKernels(robots.load(name))
+        if kernels.compiled_jacobian() is None:
             print(f'warm_kernels: the Jacobian of {name} could not be compiled (Python runs)')
+        elif kernels.compiled_twist_period() is None:
+            print(f'warm_kernels: the twist period of {name} could not be compiled')
         else:
             done.append(name)
     print(
-        f'warm_kernels: the loops and the Jacobians of {", ".join(done) or "no robot"} '
+        'warm_kernels: the loops, the Jacobians and the twist periods of '
+        f'{", ".join(done) or "no robot"} '
         f'{loops.backend()} in {time.perf_counter() - start:.1f} s (cache: {kernel_cache_dir()})'
     )
     return 0

@@ -215,6 +215,24 @@ def test_compiled_svd_at_the_ends_of_floating_point(J):
         assert not solved
 
 
+def test_the_twist_period_module_is_another_when_the_loops_change(tmp_path, monkeypatch):
+    """numba's cache of the generated twist_period_at keeps the machine code of the loops it
+    calls and checks only its own file: the module's source (so its file and name) is another
+    as soon as loops.py differs, so a changed loops.py never runs stale code from the cache."""
+    import pathlib
+
+    from manipulator_kinematics.kernels import compiled, loops
+
+    chain = mk.chain_from_urdf(urdf_path('ur5e'))
+    before = compiled.twist_period_source(chain, 'jacobian_module')
+    changed = tmp_path / 'loops.py'
+    changed.write_bytes(pathlib.Path(loops.__file__).read_bytes() + b'\n# one byte more\n')
+    monkeypatch.setattr(loops, '__file__', str(changed))
+    after = compiled.twist_period_source(chain, 'jacobian_module')
+    assert before != after
+    assert compiled.twist_period_source(chain, 'jacobian_module') == after  # (deterministic)
+
+
 @pytest.mark.parametrize('robot', ['ur5e', 'panda', 'iiwa14', 'planar3'])
 def test_compiled_jacobian_is_the_generated_kernels_bits(robot):
     """The numba-compiled jacobian_into runs the generated kernel's expressions: its J is the
@@ -684,6 +702,11 @@ def test_a_zero_twist_never_releases_a_singularity_halt(compiled):
             assert not a.q_dot.any() and not b.q_dot.any()
 
 
+def _text(output):
+    """A MotionOutput's /diagnostics text (a string, or a callable formatting it)."""
+    return output.text() if callable(output.text) else output.text
+
+
 @pytest.mark.parametrize('robot', ['ur5e', 'panda'])
 @pytest.mark.parametrize(
     'solver, smoothing, margin, halt_all',
@@ -700,8 +723,10 @@ def test_a_zero_twist_never_releases_a_singularity_halt(compiled):
 def test_fused_twist_period_is_the_controller_then_the_limiter(
     robot, solver, smoothing, margin, halt_all
 ):
-    """The pipeline's twist period in one or two compiled calls (kernels.loops.twist_period and
-    look_ahead_period) against the same pipeline running the controller's and the limiter's
+    """The pipeline's twist period in one compiled call (the chain's generated twist_period_at:
+    J, kernels.loops.twist_period and, for the look-ahead, J at the probe and look_ahead_period)
+    and in those calls one by one, against the same pipeline running the controller's and the
+    limiter's
     compiled steps one after the other (with Ruckig: its update and the box after it in
     Python between them; solver qp: kernels.loops.qp_period with the limiter against the QP
     in the box and then the limiter's step): the same commands bit for bit, statuses, texts,
@@ -728,13 +753,14 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(
         },
     )
     limits = limits_from(chain, values)
-    fused, apart = (MotionPipeline(chain, settings, limits, DT) for _ in range(2))
+    fused, apart, calls = (MotionPipeline(chain, settings, limits, DT) for _ in range(3))
     if solver == 'qp':  # (solver qp: the QP in the box, then the limiter, in one call)
         assert fused._qp_kernels is not None
         apart._qp_period = lambda *args: None  # the QP in the box, then limiter.step
     else:
-        assert fused._twist_loops is not None
-        apart._twist_loops = None  # the calls one after the other
+        assert fused._twist_loops is not None and fused._twist_period_at is not None
+        apart._twist_loops = None  # the controller's and the limiter's steps one after the other
+        calls._twist_period_at = None  # the Jacobian and the loops' calls one by one
     rng = np.random.default_rng(11)
     lo, hi = chain.lower_limits, chain.upper_limits
     q = 0.5 * (lo + hi)
@@ -753,13 +779,16 @@ def test_fused_twist_period_is_the_controller_then_the_limiter(
             i = int(rng.integers(chain.dof))
             q[i] = hi[i] - 1e-4 if k % 2 else lo[i] + 1e-4
             twist = rng.normal(0.0, 0.3, 6)
-        for pipe in (fused, apart):
+        for pipe in (fused, apart, calls):
             pipe.joint_state(q, now)
             pipe.submit(TwistCommand(twist), now)
         certified = fused.controller.certified_steps
-        a, b = fused.step(now), apart.step(now)
-        assert np.array_equal(a.q_dot, b.q_dot), k
-        assert a.status == b.status and a.text() == b.text(), (k, a.text(), b.text())
+        a, b, c = fused.step(now), apart.step(now), calls.step(now)
+        assert np.array_equal(a.q_dot, b.q_dot) and np.array_equal(a.q_dot, c.q_dot), k
+        assert a.status == b.status == c.status, k
+        assert _text(a) == _text(b) == _text(c), (k, _text(a), _text(b), _text(c))
+        assert fused.limiter._prev == calls.limiter._prev, k
+        assert fused.controller._halted == calls.controller._halted, k
         assert fused.controller._halted == apart.controller._halted, k
         assert fused.limiter._prev == apart.limiter._prev, k
         assert np.array_equal(fused.limiter._prev_array, apart.limiter._prev_array), k

@@ -17,7 +17,7 @@ from array import array
 import math
 import time
 
-from builtin_interfaces.msg import Duration
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
 import numpy as np
 from rclpy.node import Node
@@ -106,8 +106,13 @@ class IkRateNode(Node):
         self.pipeline = None
         self._declared_joints = set()
         self._warned = set()
-        self._stamp = None  # the tick's clock reading (rclpy Time), reused as the output stamp
+        # the node clock's reading without an rclpy Time per call (the same rcl clock, so
+        # use_sim_time holds): a Time costs more than the rest of the tick's Python
+        self._clock_handle = self.get_clock().handle
+        self._stamp_ns = None  # the tick's clock reading (ns), reused as the output stamp
         self.status = Status.NO_MODEL
+        self._status_text = 'no robot model yet'
+        self._status_source = self._status_values  # (one bound method, not one per period)
         self._paused = False  # ~/pause before the first model applies to it
         self.dt = 1.0 / p['rate']
         self.joint_input = JointStateInput(self, self.reporter, self._on_joint_state)
@@ -223,6 +228,8 @@ class IkRateNode(Node):
             raise ModelRejected(str(e)) from None
         self.chain = chain
         self.order, self.index = order, np.asarray(index, dtype=int)
+        # (command_joints in the chain's order, the usual case: no reindexing per period)
+        self._in_chain_order = bool(np.array_equal(self.index, np.arange(chain.dof)))
         self._cmd_msg = Float64MultiArray()
         self._js_msg = JointState(name=list(order))
         self.joint_input.set_chain(chain)
@@ -281,13 +288,11 @@ class IkRateNode(Node):
 
     # ------------------------------------------------------------------ inputs (store only)
     def _now(self):
-        return self.get_clock().now().nanoseconds
+        return self._clock_handle.get_now().nanoseconds
 
     def _on_joint_state(self, msg, merger):
-        if self.pipeline is not None:
-            self.pipeline.joint_state(
-                merger.positions.copy(), self._now(), merger.velocities.copy()
-            )
+        if self.pipeline is not None:  # (it copies both)
+            self.pipeline.joint_state(merger.positions, self._now(), merger.velocities)
 
     def _submit(self, command):
         """Hand a command to the pipeline; a refusal is named in the log and /diagnostics."""
@@ -335,8 +340,8 @@ class IkRateNode(Node):
         if self.pipeline is None:
             self._publish_status(Status.NO_MODEL, 'no robot model yet')
             return
-        now_time = self._stamp = self.get_clock().now()
-        out = self.pipeline.step(now_time.nanoseconds)
+        now_ns = self._stamp_ns = self._clock_handle.get_now().nanoseconds
+        out = self.pipeline.step(now_ns)
         self._publish(out.q_dot, out.status, out.text, out.q)
         if out.collision is not None:
             self._distance_msg.data = float(out.collision.distance)
@@ -346,8 +351,7 @@ class IkRateNode(Node):
         """~/joint_velocity_cmd, ~/joint_command (and ~/joint_trajectory), ~/status. The messages
         are built once per model and refilled; ``text`` (a string or a callable) is formatted
         only when /diagnostics goes out."""
-        velocity = array('d')
-        velocity.frombytes(q_dot[self.index].tobytes())
+        velocity = array('d', (q_dot if self._in_chain_order else q_dot[self.index]).tobytes())
         cmd = self._cmd_msg
         cmd.data = velocity
         if self._tick_start_ns is not None:  # compute time: tick start to the command handed over
@@ -356,14 +360,17 @@ class IkRateNode(Node):
             self._tick_start_ns = None
         self.pub_cmd.publish(cmd)
         # (the stamp of the messages after the command, built once it is out)
-        stamp = (self._stamp if self._stamp is not None else self.get_clock().now()).to_msg()
-        self._stamp = None
+        ns = self._stamp_ns if self._stamp_ns is not None else self._now()
+        stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)  # (rclpy's to_msg)
+        self._stamp_ns = None
         js = self._js_msg
         js.header.stamp = stamp
         js.velocity = velocity
         if q is not None:
-            position = array('d')
-            position.frombytes((q + q_dot * self.dt)[self.index].tobytes())
+            q_next = q + q_dot * self.dt
+            if not self._in_chain_order:
+                q_next = q_next[self.index]
+            position = array('d', q_next.tobytes())
             js.position = position
             if self.pub_traj is not None:
                 traj = JointTrajectory(joint_names=list(self.order))
@@ -378,23 +385,25 @@ class IkRateNode(Node):
         self._publish_status(status, text)
 
     def _publish_status(self, status, text):
-        self.status = status
+        self.status, self._status_text = status, text
         sm = self._status_msg
         sm.data = int(status)
         self.pub_status.publish(sm)
-        level, name = STATUS_LEVEL[status], Status(status).name
-        monitor = self.compute_time
-        self.reporter.set_status_source(
-            lambda: (
-                level,
-                f'{name}: {text() if callable(text) else text}',
-                {
-                    'status': name,
-                    **monitor.summary(time.perf_counter_ns()),
-                    'compute_backend': self._backend_logged or '',
-                    **self._collision_values,
-                },
-            )
+        self.reporter.set_status_source(self._status_source)
+
+    def _status_values(self):
+        """(level, message, values) of the latest period, for /diagnostics when it goes out."""
+        status, text = self.status, self._status_text
+        name = Status(status).name
+        return (
+            STATUS_LEVEL[status],
+            f'{name}: {text() if callable(text) else text}',
+            {
+                'status': name,
+                **self.compute_time.summary(time.perf_counter_ns()),
+                'compute_backend': self._backend_logged or '',
+                **self._collision_values,
+            },
         )
 
     def _publish_stop(self, status, reason, immediately=False):

@@ -1702,6 +1702,7 @@ _qp_box_c, _velocity_qp_c = qp_box, velocity_qp
 _plain_solve_c, _singular_values_c, _limit_ramp_c = plain_solve, singular_values, limit_ramp
 singularity_scale_c, _scaled_and_limited_c = singularity_scale, _scaled_and_limited
 _ruckig_target_c = ruckig_target
+_twist_period_c, _look_ahead_period_c = twist_period, look_ahead_period
 
 
 class CompiledLoops(NamedTuple):
@@ -1753,7 +1754,7 @@ def compiled() -> Optional[CompiledLoops]:
     global _finite_of_length_c, _gradient_entry_c, _one_sided_jacobi_c, _column_norms_descending_c
     global _spectral_solve_c, _svd_solve_c, _qp_box_c, _velocity_qp_c
     global _plain_solve_c, _singular_values_c, _limit_ramp_c, singularity_scale_c
-    global _scaled_and_limited_c, _ruckig_target_c
+    global _scaled_and_limited_c, _ruckig_target_c, _twist_period_c, _look_ahead_period_c
     if _COMPILED is not None or not COMPILED:
         return _COMPILED
     try:
@@ -1827,10 +1828,12 @@ def compiled() -> Optional[CompiledLoops]:
         vector,
         numba.int8[::1],
     )
+    # (module globals too: the chains' generated twist_period_at calls them, kernels.compiled)
+    _twist_period_c, _look_ahead_period_c = jit(twist_period), jit(look_ahead_period)
     loops = CompiledLoops(
         _limit_ramp_c,
-        jit(twist_period),
-        jit(look_ahead_period),
+        _twist_period_c,
+        _look_ahead_period_c,
         _ruckig_target_c,
         jit(ruckig_box),
         _spectral_solve_c,

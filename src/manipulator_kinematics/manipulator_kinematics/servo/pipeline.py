@@ -182,6 +182,13 @@ class MotionPipeline:
             and (limiter._loop is not None or limiter._ruckig_loops is not None)
             else None
         )
+        self._q_dot_wanted = np.empty(self.chain.dof)  # _twist_period's controller q̇
+        # and those calls with the Jacobian's in one (the chain's generated twist_period_at)
+        self._twist_period_at = (
+            controller.kinematics.compiled_twist_period()
+            if self._twist_loops is not None and controller._jacobian_into is not None
+            else None
+        )
 
     def set_scene(self, scene: Scene) -> None:
         """The scene the collision limit checks from the next period on (a no-op without
@@ -390,52 +397,74 @@ class MotionPipeline:
     def _twist_period(
         self, q: np.ndarray, twist: np.ndarray, base: Optional[str]
     ) -> Optional[MotionOutput]:
-        """step's twist period in one or two compiled calls (kernels.loops.twist_period, and
-        look_ahead_period after J at the probe): the controller's compiled step
+        """step's twist period in one compiled call (the chain's generated twist_period_at:
+        J, kernels.loops.twist_period and, for the look-ahead, J at the probe and
+        look_ahead_period; without it those calls one by one): the controller's compiled step
         (ResolvedRateController._step_compiled) and the limiter's (CommandLimiter._step_compiled)
         with nothing between them, their operations, so the same bits and states. None where
         either would take another path (the caller then runs them one after the other)."""
         ctl, lim, made = self.controller, self.limiter, self._twist_loops
         assert lim is not None and made is not None and ctl._jacobian_into is not None
-        qa = loops.machine_array(q)
-        v = loops.machine_array(np.asarray(twist, dtype=float))
-        if qa.shape != ctl._q_shape or v.shape != (6,):
-            return None
+        # (q is the policy's own copy and the twist a Decision's: float64 C-ordered arrays of
+        # the chain's and 6 entries, as the compiled loops take them, so no check here)
         jacobian_into, J, tcp, buffer = (
             ctl._jacobian_into,
             ctl._J_view,
             ctl._tcp_array,
             ctl._J_buffer,
         )
-        if not jacobian_into(qa, tcp, buffer):
-            return None
         lim._sync_prev_array()
-        n = self.chain.dof
-        q_dot, s, flags = np.empty(n), ctl._s_buffer, lim._flags
+        s, flags, probe = ctl._s_buffer, lim._flags, ctl._probe
         parameters, table, prev, dt = ctl._plain_parameters, lim._table, lim._prev_array, lim.dt
         halt_all, ruckig = lim.halt_all_on_limit, lim._ruckig is not None
-        out = lim._target if ruckig else np.empty(n)  # (with Ruckig: its target)
-        result, cond, state, scale, halted, a, b, c = made.twist_period(
-            J,
-            v,
-            qa,
-            parameters,
-            ctl._halted,
-            self.dt if self.dt > MIN_PROBE_STEP else MIN_PROBE_STEP,
-            q_dot,
-            s,
-            ctl._probe,
-            table,
-            prev,
-            dt,
-            halt_all,
-            ruckig,
-            out,
-            flags,
-        )
-        if result == loops.PLAIN_LOOK_AHEAD:
-            probe = ctl._probe
-            measure = bool(jacobian_into(probe, tcp, buffer))
+        q_dot = self._q_dot_wanted  # (the controller's q̇, read by the loops only)
+        out = lim._target if ruckig else np.empty(self.chain.dof)  # (with Ruckig: its target)
+        probe_step = self.dt if self.dt > MIN_PROBE_STEP else MIN_PROBE_STEP
+        at = self._twist_period_at
+        if at is not None:  # J, the period and the look-ahead's J and rest in one call
+            result, cond, state, scale, halted, a, b, c, pending = at(
+                q,
+                tcp,
+                buffer,
+                twist,
+                parameters,
+                ctl._halted,
+                probe_step,
+                q_dot,
+                s,
+                probe,
+                table,
+                prev,
+                dt,
+                halt_all,
+                ruckig,
+                out,
+                flags,
+            )
+        else:
+            if not jacobian_into(q, tcp, buffer):
+                return None
+            result, cond, state, scale, halted, a, b, c = made.twist_period(
+                J,
+                twist,
+                q,
+                parameters,
+                ctl._halted,
+                probe_step,
+                q_dot,
+                s,
+                probe,
+                table,
+                prev,
+                dt,
+                halt_all,
+                ruckig,
+                out,
+                flags,
+            )
+            pending = result == loops.PLAIN_LOOK_AHEAD
+        if pending:  # the look-ahead's J at the probe, and the rest of the period
+            measure = at is None and bool(jacobian_into(probe, tcp, buffer))
             probe_cond = 0.0 if measure else ctl._condition(probe.copy())
             state, scale, halted, a, b, c = made.look_ahead_period(
                 J,
@@ -446,7 +475,7 @@ class MotionPipeline:
                 ctl._halted,
                 s,
                 q_dot,
-                qa,
+                q,
                 table,
                 prev,
                 dt,
@@ -463,12 +492,11 @@ class MotionPipeline:
         elif result == loops.PLAIN_FALLBACK:
             return None
         ctl._halted = bool(halted)
-        J_now = None
-        if result == loops.PLAIN_CERTIFIED:
+        certified = result == loops.PLAIN_CERTIFIED
+        if certified:
             ctl.certified_steps += 1
-            J_now = buffer.copy()
         if ruckig:  # a, b, c are ruckig_target's: q known, velocity factor, held count
-            limited = lim._ruckig_rest(qa, a, b, c)
+            limited = lim._ruckig_rest(q, a, b, c)
             out, held, velocity_scale, ramped = (
                 limited.q_dot,
                 limited.position_limited,
@@ -476,15 +504,15 @@ class MotionPipeline:
                 limited.acceleration_limited,
             )
         else:  # limit_ramp's: ramped, velocity factor, held count
-            ramped, velocity_scale, held = a, b, lim._held(c)
+            ramped, velocity_scale, held = a, b, lim._held(c) if c else ()
             lim._prev_array = out.copy()  # (the caller owns out)
             lim._prev = lim._prev_source = out.tolist()
         status = _STATE_STATUS[state]
 
         def text(status: 'Status' = status) -> str:  # (as step's, for the same result)
             k = cond
-            if J_now is not None:  # (a certified step's cond: from its J, when read)
-                k = StepResult(out, _CLEAR, None, 1.0, True, J_now).condition_number
+            if certified:  # (a certified step's cond: from its J, at its q, when read)
+                k = StepResult(out, _CLEAR, None, 1.0, True, ctl.jacobian(q)).condition_number
             t = f'{status.name}; condition number {k:.4g}, scale {scale:.3g}'
             return t if base is None else f'{base}; {t}'
 
@@ -677,6 +705,8 @@ class MotionPipeline:
         """The period's output from the limiter's command and what limited it (the joints
         ``held`` by a position limit, the velocity factor, whether it ramped): the status the
         limits and the collision limit give, and the text for /diagnostics."""
+        if not held and velocity_scale >= 1.0 and not ramped and collision is None:
+            return MotionOutput(q_dot, status, text, q)  # (nothing limited it: as it came)
         if held and status in (
             Status.OK,
             Status.VELOCITY_SCALED,

@@ -63,7 +63,7 @@ class Decision:
     kind: DecisionKind
     status: Status = Status.OK
     reason: str = ''
-    twist: Optional[np.ndarray] = None  # [v; w] of the control point, base axes
+    twist: Optional[np.ndarray] = None  # [v; w] of the control point, base axes (float64, 6)
     joint_velocity: Optional[np.ndarray] = None  # chain variable order (jog)
 
 
@@ -108,7 +108,7 @@ class CommandPolicy:
         self.chain = chain
         self.settings = settings
         self._tip_pose = tip_pose
-        self.q: Optional[np.ndarray] = None
+        self.q: Optional[np.ndarray] = None  # the latest positions (a private copy)
         self._q_time = 0  # receipt time (ns) of q
         self._q_invalid: Optional[str] = None  # why q cannot be used (a stop until a valid one)
         # (kind, payload, receipt ns, stamp ns or None); a twist's payload is (canonical frame,
@@ -130,7 +130,9 @@ class CommandPolicy:
             q: the measured variable positions (rad or m).
             now_ns: the node's clock at receipt (ns).
         """
-        q = self.q = np.asarray(q, dtype=float)
+        # (its own copy, float64 and C-ordered: the caller may reuse its array, and the
+        # compiled loops take this one as it is)
+        q = self.q = np.array(q, dtype=float, order='C')
         self._q_time = now_ns
         self._q_invalid = None
         # (the sum of finite floats is finite unless it overflows: then the slow check)
