@@ -145,6 +145,63 @@ def test_policy_staleness_and_refusals_are_stop_reasons():
     assert p.decide(2 * 10**9).reason == 'joint states are stale'
 
 
+def _decision_fields(d):
+    return (d.kind, d.status, d.reason, None if d.twist is None else d.twist.tolist(),
+            None if d.joint_velocity is None else d.joint_velocity.tolist())  # fmt: skip
+
+
+def test_decide_is_decide_checked_at_every_time_and_after_every_input():
+    """decide answers a twist in base axes without its checks while only the clock moves: at
+    every input of a random sequence (joint states valid and not, twists in base_link and in
+    tip axes with and without stamps, jogs, refusals, pauses, new timeouts) and at the times
+    around each timeout's exact edge (to the nanosecond, at a clock near 1.8e18 ns, where a
+    deadline in floating point rounds by 256 ns), it is decide_checked's answer, the fast
+    answer taken hundreds of times."""
+    rng = np.random.default_rng(5)
+    tip = PANDA.tip_link
+    p = CommandPolicy(PANDA, build(PolicySettings, {}))
+    clock = 1_797_000_000_000_000_000
+    fast_answers = calls = 0
+    for k in range(600):
+        clock += int(rng.integers(1, 2 * MS))
+        event = rng.integers(9)
+        if event <= 2:
+            p.joint_state(Q0 + rng.normal(0.0, 0.01, 7), clock)
+        elif event == 3:
+            p.joint_state([math.nan] * 7 if rng.random() < 0.5 else Q0[:3], clock)
+        elif event <= 5:
+            frame = str(rng.choice([PANDA.base_link, '', tip], p=[0.5, 0.3, 0.2]))
+            stamp = None if rng.random() < 0.5 else clock - int(rng.integers(0, 50 * MS))
+            p.submit(TwistCommand(rng.normal(0.0, 0.1, 6), frame, stamp), clock)
+        elif event == 6:
+            p.submit(
+                TwistCommand([math.inf, 0, 0, 0, 0, 0]) if rng.random() < 0.5
+                else JogCommand(['panda_joint1'], [0.1]), clock,
+            )  # fmt: skip
+        elif event == 7:
+            p.pause(rng.random() < 0.3)
+        else:
+            p.settings = build(
+                PolicySettings,
+                {'command_timeout': float(rng.choice([0.001, 0.05, 0.1, 0.3])),
+                 'joint_state_timeout': float(rng.choice([0.001, 0.05, 0.1, 1.0]))},
+            )  # fmt: skip
+        edges = [p._q_time + round(p.settings.joint_state_timeout * 1e9)]
+        if p._command is not None:
+            edges.append(p._command[2] + round(p.settings.command_timeout * 1e9))
+            if p._command[3] is not None:
+                edges.append(p._command[3] + round(p.settings.command_timeout * 1e9))
+        times = [clock, clock + MS]
+        for edge in edges:
+            times += [edge + d for d in (-2000, -1001, -1000, -999, -300, -1, 0, 1, 300)]
+        for t in times:
+            calls += 1
+            fast = p._fast is not None and t < p._fast_until
+            fast_answers += fast
+            assert _decision_fields(p.decide(t)) == _decision_fields(p.decide_checked(t)), (k, t)
+    assert fast_answers > 300, (fast_answers, calls)
+
+
 def test_twist_in_tip_frame_is_tracked_in_tip_axes_once_ramped():
     pipe, _ = make_pipeline()
     v_tip = np.array([0.02, -0.01, 0.03, 0.1, 0.0, -0.05])

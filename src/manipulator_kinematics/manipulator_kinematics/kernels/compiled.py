@@ -176,8 +176,8 @@ from {jacobian_module} import jacobian_into
 
 @njit(cache=True, nogil=True)
 def twist_period_at(
-    q, tcp, buffer, v, parameters, halted, probe_step, q_dot, s, probe, table, prev, dt,
-    halt_all, ruckig, out, flags,
+    q, v, halted, prev, out, tcp, buffer, parameters, probe_step, q_dot, s, probe, table, dt,
+    halt_all, ruckig, flags,
 ):
     if not jacobian_into(q, tcp, buffer):
         return PLAIN_FALLBACK, 0.0, 0, 1.0, halted, False, 1.0, 0, False
@@ -235,9 +235,9 @@ def _build_compiled_period(chain: SerialChain, jacobian: Kernel) -> Optional[Ker
         z, flags = np.zeros(n), np.zeros(n, dtype=np.int8)
         for ruckig in (False, True):  # compile (or load) now
             f(
-                z, np.zeros(3), np.empty(6 * n), np.zeros(6), parameters, False, 0.01,
-                np.zeros(n), np.zeros(min(6, n)), np.zeros(n), np.ones((9, n)), z, 0.01, False,
-                ruckig, np.zeros(n), flags,
+                z, np.zeros(6), False, z, np.zeros(n), np.zeros(3), np.empty(6 * n), parameters,
+                0.01, np.zeros(n), np.zeros(min(6, n)), np.zeros(n), np.ones((9, n)), 0.01,
+                False, ruckig, flags,
             )  # fmt: skip
     except Exception:  # numba refusing the code, a cache that cannot be written: calls one by one
         return None
@@ -308,11 +308,13 @@ class ChainKernels:
         loops.
 
         Returns:
-            The compiled function: ``twist_period_at(q, tcp, buffer, v, ...)`` takes
-            :func:`loops.twist_period`'s arguments with q, tcp and the J buffer of
-            ``jacobian_into`` in place of J, and returns its results and whether the probe's
-            condition number is still to be measured (its J was not finite: the caller
-            measures it and calls :func:`loops.look_ahead_period`).
+            The compiled function ``twist_period_at(q, v, halted, prev, out, tcp, buffer,
+            parameters, probe_step, q_dot, s, probe, table, dt, halt_all, ruckig, flags)``:
+            :func:`loops.twist_period`'s arguments, those that change from period to period
+            first, with the tcp offset and the J buffer of ``jacobian_into`` in place of J. It
+            returns twist_period's results and whether the probe's condition number is still
+            to be measured (its J was not finite: the caller measures it and calls
+            :func:`loops.look_ahead_period`).
         """
         if self.chain not in _COMPILED_PERIODS:
             jacobian = self.compiled_jacobian()

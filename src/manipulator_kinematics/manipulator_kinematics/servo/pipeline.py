@@ -183,11 +183,27 @@ class MotionPipeline:
             else None
         )
         self._q_dot_wanted = np.empty(self.chain.dof)  # _twist_period's controller q̇
-        # and those calls with the Jacobian's in one (the chain's generated twist_period_at)
+        # and those calls with the Jacobian's in one (the chain's generated twist_period_at),
+        # with its arguments that stay (the controller's and the limiter's buffers and
+        # parameters, which they fill in place) in one tuple
         self._twist_period_at = (
             controller.kinematics.compiled_twist_period()
             if self._twist_loops is not None and controller._jacobian_into is not None
             else None
+        )
+        self._twist_period_fixed = (
+            controller._tcp_array,
+            controller._J_buffer,
+            controller._plain_parameters,
+            self.dt if self.dt > MIN_PROBE_STEP else MIN_PROBE_STEP,
+            self._q_dot_wanted,
+            controller._s_buffer,
+            controller._probe,
+            limiter._table,
+            limiter.dt,
+            limiter.halt_all_on_limit,
+            limiter._ruckig is not None,
+            limiter._flags,
         )
 
     def set_scene(self, scene: Scene) -> None:
@@ -407,82 +423,58 @@ class MotionPipeline:
         assert lim is not None and made is not None and ctl._jacobian_into is not None
         # (q is the policy's own copy and the twist a Decision's: float64 C-ordered arrays of
         # the chain's and 6 entries, as the compiled loops take them, so no check here)
-        jacobian_into, J, tcp, buffer = (
-            ctl._jacobian_into,
-            ctl._J_view,
-            ctl._tcp_array,
-            ctl._J_buffer,
-        )
-        lim._sync_prev_array()
-        s, flags, probe = ctl._s_buffer, lim._flags, ctl._probe
-        parameters, table, prev, dt = ctl._plain_parameters, lim._table, lim._prev_array, lim.dt
-        halt_all, ruckig = lim.halt_all_on_limit, lim._ruckig is not None
-        q_dot = self._q_dot_wanted  # (the controller's q̇, read by the loops only)
+        if lim._prev is not lim._prev_source:
+            lim._sync_prev_array()
+        ruckig = lim._ruckig is not None
         out = lim._target if ruckig else np.empty(self.chain.dof)  # (with Ruckig: its target)
-        probe_step = self.dt if self.dt > MIN_PROBE_STEP else MIN_PROBE_STEP
         at = self._twist_period_at
         if at is not None:  # J, the period and the look-ahead's J and rest in one call
             result, cond, state, scale, halted, a, b, c, pending = at(
-                q,
-                tcp,
-                buffer,
-                twist,
-                parameters,
-                ctl._halted,
-                probe_step,
-                q_dot,
-                s,
-                probe,
-                table,
-                prev,
-                dt,
-                halt_all,
-                ruckig,
-                out,
-                flags,
+                q, twist, ctl._halted, lim._prev_array, out, *self._twist_period_fixed
             )
         else:
-            if not jacobian_into(q, tcp, buffer):
+            if not ctl._jacobian_into(q, ctl._tcp_array, ctl._J_buffer):
                 return None
             result, cond, state, scale, halted, a, b, c = made.twist_period(
-                J,
+                ctl._J_view,
                 twist,
                 q,
-                parameters,
+                ctl._plain_parameters,
                 ctl._halted,
-                probe_step,
-                q_dot,
-                s,
-                probe,
-                table,
-                prev,
-                dt,
-                halt_all,
+                self._twist_period_fixed[3],  # (the probe step)
+                self._q_dot_wanted,
+                ctl._s_buffer,
+                ctl._probe,
+                lim._table,
+                lim._prev_array,
+                lim.dt,
+                lim.halt_all_on_limit,
                 ruckig,
                 out,
-                flags,
+                lim._flags,
             )
             pending = result == loops.PLAIN_LOOK_AHEAD
         if pending:  # the look-ahead's J at the probe, and the rest of the period
-            measure = at is None and bool(jacobian_into(probe, tcp, buffer))
+            probe = ctl._probe
+            measure = at is None and bool(ctl._jacobian_into(probe, ctl._tcp_array, ctl._J_buffer))
             probe_cond = 0.0 if measure else ctl._condition(probe.copy())
             state, scale, halted, a, b, c = made.look_ahead_period(
-                J,
+                ctl._J_view,
                 cond,
                 measure,
                 probe_cond,
-                parameters,
+                ctl._plain_parameters,
                 ctl._halted,
-                s,
-                q_dot,
+                ctl._s_buffer,
+                self._q_dot_wanted,
                 q,
-                table,
-                prev,
-                dt,
-                halt_all,
+                lim._table,
+                lim._prev_array,
+                lim.dt,
+                lim.halt_all_on_limit,
                 ruckig,
                 out,
-                flags,
+                lim._flags,
             )
         elif result == loops.PLAIN_INVALID:
             return self.stop(

@@ -41,6 +41,9 @@ QUATERNION_NORM_TOLERANCE = 1e-3
 # and their squares (in the solvers' least-squares terms) would overflow.
 MAX_COMMAND_SPEED = 1e6  # m/s, rad/s: any twist or jog component
 MAX_TARGET_DISTANCE = 1e4  # m: any target pose position component
+# decide answers a twist without its checks until this long before the first timeout (ns):
+# far more than the rounding of a deadline near 2e18 ns in floating point (256 ns)
+FAST_MARGIN_NS = 1000.0
 
 
 class DecisionKind(Enum):
@@ -106,7 +109,7 @@ class CommandPolicy:
             tip_pose: q -> 4x4 pose of tip_link in base_link; None: forward kinematics.
         """
         self.chain = chain
-        self.settings = settings
+        self._settings = settings
         self._tip_pose = tip_pose
         self.q: Optional[np.ndarray] = None  # the latest positions (a private copy)
         self._q_time = 0  # receipt time (ns) of q
@@ -115,10 +118,60 @@ class CommandPolicy:
         # twist, its Decision when the frame is base_link, else None)
         self._command: Optional[Tuple[DecisionKind, Any, int, Optional[int]]] = None
         self._invalid: Optional[str] = None
-        self.paused = False
+        self._paused = False
         # 4x4 target in base_link (pose tracking), once resolved
         self.target: Optional[np.ndarray] = None
         self._canonical: dict = {}  # frame name -> canonical name (the chain is immutable)
+        # decide's answer while nothing but the clock changes: a twist in base axes with a
+        # valid joint state, until the first timeout less FAST_MARGIN_NS (None: none; rebuilt
+        # by every input, see _refresh_fast)
+        self._fast: Optional[Decision] = None
+        self._fast_until = -math.inf
+
+    @property
+    def settings(self) -> PolicySettings:
+        """The policy's settings (a new one applies from the next period on)."""
+        return self._settings
+
+    @settings.setter
+    def settings(self, settings: PolicySettings) -> None:
+        self._settings = settings
+        self._refresh_fast()
+
+    @property
+    def paused(self) -> bool:
+        """Whether every period is a stop (:meth:`pause`)."""
+        return self._paused
+
+    @paused.setter
+    def paused(self, paused: bool) -> None:
+        self._paused = bool(paused)
+        self._refresh_fast()
+
+    def _refresh_fast(self) -> None:
+        """decide's answer for as long as only the clock moves, where it is a twist in base
+        axes: its Decision (built once per command) and the time it holds until, FAST_MARGIN_NS
+        before the first of the timeouts (from there on decide checks them itself, exactly,
+        whatever the rounding of the deadline in floating point)."""
+        self._fast = None
+        command = self._command
+        if (
+            command is None
+            or self.q is None
+            or self._q_invalid is not None
+            or self._paused
+            or self._invalid is not None
+        ):
+            return
+        kind, payload, receipt, stamp = command
+        if kind != DecisionKind.TWIST or payload[2] is None:
+            return
+        s = self._settings
+        until = min(self._q_time + s.joint_state_timeout * 1e9, receipt + s.command_timeout * 1e9)
+        if stamp is not None:
+            until = min(until, stamp + s.command_timeout * 1e9)
+        self._fast_until = until - FAST_MARGIN_NS
+        self._fast = payload[2]
 
     # ---------------------------------------------------------------- inputs (store only)
     def joint_state(self, q: ArrayLike, now_ns: int) -> None:
@@ -143,6 +196,7 @@ class CommandPolicy:
                 )
             elif not np.isfinite(q).all():
                 self._q_invalid = f'joint state has a non-finite position {q.tolist()}'
+        self._refresh_fast()
 
     def pause(self, paused: bool) -> None:
         """True: stop and stay stopped whatever arrives; False: resume.
@@ -293,6 +347,7 @@ class CommandPolicy:
             The Refusal.
         """
         self._command, self._invalid, self.target = None, text, None
+        self._refresh_fast()
         return Refusal(kind, text)
 
     def _accept(
@@ -303,6 +358,7 @@ class CommandPolicy:
         self._invalid = None
         if kind != DecisionKind.POSE:
             self.target = None
+        self._refresh_fast()
 
     # ---------------------------------------------------------------- frames
     def canonical_frame(self, frame: str) -> str:
@@ -374,7 +430,22 @@ class CommandPolicy:
         Returns:
             The Decision: a stop with its status and reason, a twist, a pose or a jog.
         """
-        s = self.settings
+        fast = self._fast
+        if fast is not None and now_ns < self._fast_until:
+            return fast  # (the checks of decide_checked all pass until then: _refresh_fast)
+        return self.decide_checked(now_ns)
+
+    def decide_checked(self, now_ns: int) -> Decision:
+        """:meth:`decide` through every check, in order of precedence (what decide returns
+        without them while only the clock moves is this one's answer).
+
+        Args:
+            now_ns: the node's clock (ns).
+
+        Returns:
+            The Decision: a stop with its status and reason, a twist, a pose or a jog.
+        """
+        s = self._settings
         q = self.q
         if q is None:
             return Decision(DecisionKind.STOP, Status.COMMAND_TIMEOUT, 'no joint state yet')
