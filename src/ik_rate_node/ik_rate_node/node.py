@@ -230,7 +230,9 @@ class IkRateNode(Node):
         self.order, self.index = order, np.asarray(index, dtype=int)
         # (command_joints in the chain's order, the usual case: no reindexing per period)
         self._in_chain_order = bool(np.array_equal(self.index, np.arange(chain.dof)))
-        self._cmd_msg = Float64MultiArray()
+        # (filled from float64 arrays only: its setter then takes their bytes, without the
+        # per-element checks ROS_PYTHON_CHECK_FIELDS=1 would make)
+        self._cmd_msg = Float64MultiArray(check_fields=False)
         self._js_msg = JointState(name=list(order))
         self.joint_input.set_chain(chain)
         self._warn_limits(limits)
@@ -351,9 +353,9 @@ class IkRateNode(Node):
         """~/joint_velocity_cmd, ~/joint_command (and ~/joint_trajectory), ~/status. The messages
         are built once per model and refilled; ``text`` (a string or a callable) is formatted
         only when /diagnostics goes out."""
-        velocity = array('d', (q_dot if self._in_chain_order else q_dot[self.index]).tobytes())
         cmd = self._cmd_msg
-        cmd.data = velocity
+        cmd.data = (q_dot if self._in_chain_order else q_dot[self.index]).tobytes()
+        velocity = cmd.data  # (the array('d') the setter made of the bytes)
         if self._tick_start_ns is not None:  # compute time: tick start to the command handed over
             cpu = time.thread_time_ns() - self._tick_cpu_ns
             self.compute_time.record(self._tick_start_ns, time.perf_counter_ns(), cpu)

@@ -170,10 +170,11 @@ class CommandLimiter:
         self._vmax_l = self.velocity.max_velocity
         self._band_l = self.acceleration.max_change
         self._band_tol = [b * (1.0 + RAMP_TOLERANCE) for b in self._band_l]
-        self._prev = [0.0] * n
+        self._prev_list: Optional[list] = [0.0] * n  # _prev's list (None: see _prev)
         # without Ruckig, step runs the compiled twin of _step_ramp (kernels/loops.py) when
         # numba is there: the same bits. Its state is _prev too; _prev_array is _prev as an
-        # array, valid while _prev is the list _prev_source (any other writer replaces _prev)
+        # array, valid while _prev's list is _prev_source (any other writer replaces _prev);
+        # a compiled step leaves the list to be made from the array when read (None)
         made = loops.compiled() if compiled else None
         self._loop = None if made is None or self._ruckig is not None else made.limit_ramp
         # bounds' twin (kernels.loops.qp_box)
@@ -193,9 +194,29 @@ class CommandLimiter:
             table[loops.JERK] = self._target_position.max_jerk or [math.inf] * n
         self._target = np.zeros(n)
         self._prev_array = np.zeros(n)
+        # the pipeline's fused period writes the command here and swaps it with _prev_array
+        # (MotionPipeline._twist_period): never the same array as _prev_array
+        self._prev_spare = np.zeros(n)
         self._prev_source: Optional[list] = None
         self._flags = np.zeros(n, dtype=np.int8)
         self._no_q = np.empty(0)
+
+    @property
+    def _prev(self) -> list:
+        """The last command as floats (made from _prev_array when a compiled step wrote it)."""
+        prev = self._prev_list
+        if prev is None:
+            prev = self._prev_list = self._prev_source = self._prev_array.tolist()
+        return prev
+
+    @_prev.setter
+    def _prev(self, value: list) -> None:
+        self._prev_list = value
+
+    def _compiled_wrote(self, out: np.ndarray) -> None:
+        """A compiled step's command ``out`` (the caller's) is the last command."""
+        self._prev_array = out.copy()
+        self._prev_list = self._prev_source = None
 
     def stop_distance(self, speed: float, joint: int) -> float:
         """The longest distance joint ``joint`` covers while stopping from ``speed`` under this
@@ -437,14 +458,15 @@ class CommandLimiter:
             w, qa, self._table, self._prev_array, self.dt, self.halt_all_on_limit, out, flags
         )
         held = self._held(held_count)
-        self._prev_array = out.copy()  # (the caller owns out)
-        self._prev = self._prev_source = out.tolist()
+        self._compiled_wrote(out)
         return LimitedCommand(out, ramped, held, scale)
 
     def _sync_prev_array(self) -> None:
         """_prev_array made _prev again where another writer replaced _prev."""
-        if self._prev is not self._prev_source:
-            self._prev_array = np.array(self._prev, dtype=float)
+        prev = self._prev_list
+        if prev is not self._prev_source:
+            self._prev_array = np.array(prev, dtype=float)
+            self._prev_source = prev
 
     def _held(self, held_count: int) -> tuple:
         """The names of the joints a compiled pass flagged STOPPED or CLIPPED."""

@@ -423,10 +423,12 @@ class MotionPipeline:
         assert lim is not None and made is not None and ctl._jacobian_into is not None
         # (q is the policy's own copy and the twist a Decision's: float64 C-ordered arrays of
         # the chain's and 6 entries, as the compiled loops take them, so no check here)
-        if lim._prev is not lim._prev_source:
+        if lim._prev_list is not lim._prev_source:  # (a Python step wrote the last command)
             lim._sync_prev_array()
         ruckig = lim._ruckig is not None
-        out = lim._target if ruckig else np.empty(self.chain.dof)  # (with Ruckig: its target)
+        # the command is written into the limiter's spare array, which becomes its previous
+        # command below (the caller gets a copy); with Ruckig, Ruckig's target
+        out = lim._target if ruckig else lim._prev_spare
         at = self._twist_period_at
         if at is not None:  # J, the period and the look-ahead's J and rest in one call
             result, cond, state, scale, halted, a, b, c, pending = at(
@@ -497,8 +499,10 @@ class MotionPipeline:
             )
         else:  # limit_ramp's: ramped, velocity factor, held count
             ramped, velocity_scale, held = a, b, lim._held(c) if c else ()
-            lim._prev_array = out.copy()  # (the caller owns out)
-            lim._prev = lim._prev_source = out.tolist()
+            # (as CommandLimiter._compiled_wrote, with one array fewer made per period)
+            lim._prev_spare, lim._prev_array = lim._prev_array, out
+            lim._prev_list = lim._prev_source = None
+            out = out.copy()  # (the caller's)
         status = _STATE_STATUS[state]
 
         def text(status: 'Status' = status) -> str:  # (as step's, for the same result)
@@ -652,8 +656,7 @@ class MotionPipeline:
             )
         else:  # limit_ramp's: ramped, velocity factor
             ramped, scale, held = bool(a), b, lim._held(held_count)
-            lim._prev_array = out.copy()  # (the caller owns out)
-            lim._prev = lim._prev_source = out.tolist()
+            lim._compiled_wrote(out)
         status = Status.JOINT_LIMIT if active else Status.OK
         text = self._qp_text(state, iterations, active, base)
         return self._output(out, held, scale, ramped, q, status, text)
