@@ -76,6 +76,7 @@ class MotionOutput:
 
 
 _CLEAR = Singularity.CLEAR
+_TWIST = DecisionKind.TWIST
 # kernels.loops.singularity_scale's states as statuses
 _STATE_STATUS = (Status.OK, Status.DECELERATE_SINGULARITY, Status.HALT_SINGULARITY)
 # statuses a collision slowdown does not replace (they say more: a refusal, a singular stop)
@@ -357,7 +358,14 @@ class MotionPipeline:
             self.collision.tick(now_ns)
         decision = self.policy.decide(now_ns)
         q = self.policy.q
-        if decision.kind == DecisionKind.STOP:
+        kind = decision.kind
+        fused_tried = kind is _TWIST and self._twist_loops is not None
+        if fused_tried:  # the common period first: a twist in one compiled call
+            assert q is not None and decision.twist is not None
+            fused = self._twist_period(q, decision.twist, None)
+            if fused is not None:
+                return fused
+        if kind == DecisionKind.STOP:
             return self.stop(decision.status, decision.reason)
         assert q is not None  # the policy decides a motion only with a joint state
         if decision.kind == DecisionKind.JOG:
@@ -383,7 +391,7 @@ class MotionPipeline:
         assert twist is not None  # a TWIST decision carries its twist
         if self._qp is not None:
             return self._qp_step(q, twist, base)
-        if self._twist_loops is not None:
+        if self._twist_loops is not None and not fused_tried:
             fused = self._twist_period(q, twist, base)
             if fused is not None:
                 return fused
