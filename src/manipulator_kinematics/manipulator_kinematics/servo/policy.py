@@ -124,9 +124,12 @@ class CommandPolicy:
         self._canonical: dict = {}  # frame name -> canonical name (the chain is immutable)
         # decide's answer while nothing but the clock changes: a twist in base axes with a
         # valid joint state, until the first timeout less FAST_MARGIN_NS (None: none; rebuilt
-        # by every input, see _refresh_fast)
+        # by every input, see _refresh_command and _refresh_q)
         self._fast: Optional[Decision] = None
         self._fast_until = -math.inf
+        self._fast_command: Optional[Decision] = None  # the command's part of it
+        self._command_until = -math.inf
+        self._q_window = settings.joint_state_timeout * 1e9 - FAST_MARGIN_NS
 
     @property
     def settings(self) -> PolicySettings:
@@ -136,7 +139,7 @@ class CommandPolicy:
     @settings.setter
     def settings(self, settings: PolicySettings) -> None:
         self._settings = settings
-        self._refresh_fast()
+        self._refresh_command()
 
     @property
     def paused(self) -> bool:
@@ -146,32 +149,37 @@ class CommandPolicy:
     @paused.setter
     def paused(self, paused: bool) -> None:
         self._paused = bool(paused)
-        self._refresh_fast()
+        self._refresh_command()
 
-    def _refresh_fast(self) -> None:
+    def _refresh_command(self) -> None:
         """decide's answer for as long as only the clock moves, where it is a twist in base
-        axes: its Decision (built once per command) and the time it holds until, FAST_MARGIN_NS
-        before the first of the timeouts (from there on decide checks them itself, exactly,
-        whatever the rounding of the deadline in floating point)."""
-        self._fast = None
-        command = self._command
-        if (
-            command is None
-            or self.q is None
-            or self._q_invalid is not None
-            or self._paused
-            or self._invalid is not None
-        ):
-            return
-        kind, payload, receipt, stamp = command
-        if kind != DecisionKind.TWIST or payload[2] is None:
-            return
+        axes (its Decision, built once per command), as far as the command, the pause and the
+        settings say; then :meth:`_refresh_q`. It holds until FAST_MARGIN_NS before the first
+        of the timeouts: from there on decide checks them itself, exactly, whatever the
+        rounding of a deadline in floating point."""
+        self._fast_command = None
         s = self._settings
-        until = min(self._q_time + s.joint_state_timeout * 1e9, receipt + s.command_timeout * 1e9)
-        if stamp is not None:
-            until = min(until, stamp + s.command_timeout * 1e9)
-        self._fast_until = until - FAST_MARGIN_NS
-        self._fast = payload[2]
+        self._q_window = s.joint_state_timeout * 1e9 - FAST_MARGIN_NS
+        command = self._command
+        if command is not None and not self._paused and self._invalid is None:
+            kind, payload, receipt, stamp = command
+            if kind == DecisionKind.TWIST and payload[2] is not None:
+                until = receipt + s.command_timeout * 1e9
+                if stamp is not None:
+                    until = min(until, stamp + s.command_timeout * 1e9)
+                self._command_until = until - FAST_MARGIN_NS
+                self._fast_command = payload[2]
+        self._refresh_q()
+
+    def _refresh_q(self) -> None:
+        """decide's answer (:meth:`_refresh_command`) at the latest joint state."""
+        command = self._fast_command
+        if command is None or self.q is None or self._q_invalid is not None:
+            self._fast = None
+            return
+        until = self._q_time + self._q_window
+        self._fast_until = until if until < self._command_until else self._command_until
+        self._fast = command
 
     # ---------------------------------------------------------------- inputs (store only)
     def joint_state(self, q: ArrayLike, now_ns: int) -> None:
@@ -196,7 +204,7 @@ class CommandPolicy:
                 )
             elif not np.isfinite(q).all():
                 self._q_invalid = f'joint state has a non-finite position {q.tolist()}'
-        self._refresh_fast()
+        self._refresh_q()
 
     def pause(self, paused: bool) -> None:
         """True: stop and stay stopped whatever arrives; False: resume.
@@ -347,7 +355,7 @@ class CommandPolicy:
             The Refusal.
         """
         self._command, self._invalid, self.target = None, text, None
-        self._refresh_fast()
+        self._refresh_command()
         return Refusal(kind, text)
 
     def _accept(
@@ -358,7 +366,7 @@ class CommandPolicy:
         self._invalid = None
         if kind != DecisionKind.POSE:
             self.target = None
-        self._refresh_fast()
+        self._refresh_command()
 
     # ---------------------------------------------------------------- frames
     def canonical_frame(self, frame: str) -> str:
@@ -432,7 +440,7 @@ class CommandPolicy:
         """
         fast = self._fast
         if fast is not None and now_ns < self._fast_until:
-            return fast  # (the checks of decide_checked all pass until then: _refresh_fast)
+            return fast  # (the checks of decide_checked all pass until then: _refresh_command)
         return self.decide_checked(now_ns)
 
     def decide_checked(self, now_ns: int) -> Decision:
