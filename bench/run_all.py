@@ -10,6 +10,7 @@ for script in (
     'bench_kinematics.py',
     'bench_scaling.py',
     'bench_node_latency.py',
+    'bench_node_compute.py',
     'bench_ik_jitter.py',
     'bench_bag_report.py',
     'bench_qp_solvers.py',
