@@ -438,23 +438,14 @@ class MotionPipeline:
         # command below (the caller gets a copy); with Ruckig, Ruckig's target
         out = lim._target if ruckig else lim._prev_spare
         at = self._twist_period_at
+        pending = False
         if at is not None:  # J, the period and the look-ahead's J and rest in one call
             result, cond, state, scale, halted, a, b, c, pending = at(
                 q, twist, ctl._halted, lim._prev_array, out, *self._twist_period_fixed
             )
-        else:
-            if not ctl._jacobian_into(q, ctl._tcp_array, ctl._J_buffer):
-                return None
-            result, cond, state, scale, halted, a, b, c = made.twist_period(
-                ctl._J_view,
-                twist,
-                q,
-                ctl._plain_parameters,
-                ctl._halted,
-                self._twist_period_fixed[3],  # (the probe step)
-                self._q_dot_wanted,
-                ctl._s_buffer,
-                ctl._probe,
+        if at is None or pending:  # the calls one by one, or the look-ahead's rest
+            # (limit_ramp's or ruckig_target's arguments)
+            limiter_args = (
                 lim._table,
                 lim._prev_array,
                 lim.dt,
@@ -463,35 +454,46 @@ class MotionPipeline:
                 out,
                 lim._flags,
             )
-            pending = result == loops.PLAIN_LOOK_AHEAD
-        if pending:  # the look-ahead's J at the probe, and the rest of the period
-            probe = ctl._probe
-            measure = at is None and bool(ctl._jacobian_into(probe, ctl._tcp_array, ctl._J_buffer))
-            probe_cond = 0.0 if measure else ctl._condition(probe.copy())
-            state, scale, halted, a, b, c = made.look_ahead_period(
-                ctl._J_view,
-                cond,
-                measure,
-                probe_cond,
-                ctl._plain_parameters,
-                ctl._halted,
-                ctl._s_buffer,
-                self._q_dot_wanted,
-                q,
-                lim._table,
-                lim._prev_array,
-                lim.dt,
-                lim.halt_all_on_limit,
-                ruckig,
-                out,
-                lim._flags,
-            )
-        elif result == loops.PLAIN_INVALID:
+            if at is None:
+                if not ctl._jacobian_into(q, ctl._tcp_array, ctl._J_buffer):
+                    return None
+                result, cond, state, scale, halted, a, b, c = made.twist_period(
+                    ctl._J_view,
+                    twist,
+                    q,
+                    ctl._plain_parameters,
+                    ctl._halted,
+                    self._twist_period_fixed[3],  # (the probe step)
+                    self._q_dot_wanted,
+                    ctl._s_buffer,
+                    ctl._probe,
+                    *limiter_args,
+                )
+                pending = result == loops.PLAIN_LOOK_AHEAD
+            if pending:  # the look-ahead's J at the probe, and the rest of the period
+                probe = ctl._probe
+                measure = at is None and bool(
+                    ctl._jacobian_into(probe, ctl._tcp_array, ctl._J_buffer)
+                )
+                probe_cond = 0.0 if measure else ctl._condition(probe.copy())
+                state, scale, halted, a, b, c = made.look_ahead_period(
+                    ctl._J_view,
+                    cond,
+                    measure,
+                    probe_cond,
+                    ctl._plain_parameters,
+                    ctl._halted,
+                    ctl._s_buffer,
+                    self._q_dot_wanted,
+                    q,
+                    *limiter_args,
+                )
+        if result == loops.PLAIN_INVALID:
             return self.stop(
                 Status.INVALID_INPUT,
                 'the command gives a non-finite joint velocity (too large a twist)',
             )
-        elif result == loops.PLAIN_FALLBACK:
+        if result == loops.PLAIN_FALLBACK:
             return None
         ctl._halted = bool(halted)
         certified = result == loops.PLAIN_CERTIFIED
