@@ -131,9 +131,9 @@ def test_description_within_the_caps_is_built_off_the_executor(launch, probe):
 
 
 def test_a_new_model_is_compiled_off_the_executor(launch, probe, tmp_path):
-    """With an empty kernel cache, a 20-joint model from the topic has its Jacobian compiled by
-    numba (about 3 s) on the model's worker thread: the old model's commands keep going out,
-    and the log says the new period is compiled."""
+    """With an empty kernel cache, a 20-joint model from the topic has its Jacobian and its
+    twist period compiled by numba (several seconds) on the model's worker thread: the old
+    model's commands keep going out, and the log says the new period is compiled."""
     node, description, commands, _ = _ik_rate_on_topic(
         launch, probe, env={'MANIPULATOR_KINEMATICS_CACHE': str(tmp_path)}
     )
@@ -142,6 +142,7 @@ def test_a_new_model_is_compiled_off_the_executor(launch, probe, tmp_path):
     assert probe.spin_until(lambda: commands and len(commands[-1].name) == 20, 60.0)
     assert largest_gap(commands) < 1.0, largest_gap(commands)
     assert any(tmp_path.glob('kernels/jacobian_*.py'))  # compiled, not found in a cache
+    assert any(tmp_path.glob('kernels/period_*.py'))  # and the twist period too
     assert node.output().count('control period: compiled by numba') >= 1, node.output()
     assert node.alive()
 

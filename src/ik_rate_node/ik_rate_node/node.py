@@ -157,12 +157,14 @@ class IkRateNode(Node):
     # ------------------------------------------------------------------ model and parameters
     def _prepare(self, chain):
         """On the model's worker thread (a model from the topic): the generated kernels and,
-        with compiled_kernels, numba's machine code for them and the loops, so that the
+        with compiled_kernels, numba's machine code for them, the loops and the twist period
+        (kernels.compiled.ChainKernels.compiled_twist_period), so that the
         executor, which keeps the old model's commands going out, never waits for a compile."""
         kernels = ChainKernels(chain)
         if self.settings.control.compiled_kernels:
             loops.compiled()
             kernels.compiled_jacobian()
+            kernels.compiled_twist_period()  # (the pipeline's fused period; cached per chain)
 
     def _collision_checker(self, chain, description):
         """The chain's collision geometry and the scene, or None: without <collision> elements
